@@ -1,0 +1,5 @@
+import sys
+
+from affordlearn.cli import main
+
+sys.exit(main())

@@ -1,0 +1,1 @@
+"""Capture folders (SPEC section 3): discovery, validation and image I/O."""

@@ -1,0 +1,52 @@
+"""``affordlearn <stage> [hydra overrides]``: dispatch to the stage's own Hydra app.
+
+The CLI holds no logic: it only picks the stage module and hands it the rest of argv.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+
+from affordlearn import __version__
+from affordlearn.stages import STAGES
+
+
+def usage() -> str:
+    width = max(len(s) for s in STAGES)
+    lines = [
+        f"affordlearn {__version__}: learn object affordances from RGB-D captures (LMCA-R)",
+        "",
+        "usage: affordlearn <stage> [hydra overrides]   e.g. affordlearn train +affordance=stirring",
+        "       affordlearn <stage> --help              the stage's config and its groups",
+        "",
+        "stages (pipeline order):",
+    ]
+    lines += [f"  {name:<{width}}  {desc}" for name, desc in STAGES.items()]
+    lines += ["", "make paper-tables runs them all on the default synthetic dataset."]
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0] in ("-h", "--help", "help"):
+        print(usage())
+        return 0
+    if argv[0] == "--version":
+        print(__version__)
+        return 0
+    stage = argv[0]
+    if stage not in STAGES:
+        print(
+            f"affordlearn: error: unknown stage '{stage}'; valid stages: {', '.join(STAGES)}",
+            file=sys.stderr,
+        )
+        return 2
+    module = importlib.import_module(f"affordlearn.stages.{stage}")
+    sys.argv = [f"affordlearn-{stage}", *argv[1:]]
+    module.main()
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,17 @@
+"""Pipeline stages, in order. Each module has ``run(cfg) -> Artifact`` and a Hydra ``main``."""
+
+#: stage name -> one-line description, in pipeline order (the CLI lists them like this).
+STAGES: dict[str, str] = {
+    "synth": "write the default synthetic RGB-D capture dataset (procedural objects, Kinect-v1 noise)",
+    "ingest": "index and validate a folder of RGB-D captures with labels.csv and intrinsics.json",
+    "segment": "segment the table plane and keep the object's point cloud and image mask",
+    "features": "extract the paper's 234-dim named feature vector (+ CNN embedding, per-point codes)",
+    "extract": "ingest -> segment -> features on a folder of captures",
+    "train": "LMCA-R per affordance over 25 random 70/30 splits with CV over c and lambda",
+    "evaluate": "kNN / SVM / CNN-SVM baselines on the same splits; Table 1 and the d ablation",
+    "predict": "predict the affordances of new captures with a trained model",
+    "select": "feature-selection barplots: per-group weight and KL to uniform (Fig. 3-4)",
+    "associate": "affordance association: KL divergence between affordances (Table 2)",
+    "project": "feature projection: per-point importance maps on the objects (Fig. 5)",
+    "report": "one Markdown + HTML report with every table and figure",
+}
