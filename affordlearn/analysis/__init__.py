@@ -1,0 +1,1 @@
+"""Analysis of learned transforms: feature selection, affordance association, feature projection, report."""

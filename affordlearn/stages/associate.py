@@ -1,0 +1,83 @@
+"""``affordlearn associate``: how affordances relate, by KL divergence between their transforms.
+
+Each affordance's per-split column-magnitude vectors are samples of a multivariate Gaussian
+(shrinkage covariance, see :mod:`affordlearn.analysis.association`); the KL divergence of every
+ordered pair fills an asymmetric matrix whose row minima give Table 2.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from affordlearn import artifacts
+from affordlearn.analysis import figures
+from affordlearn.analysis.association import SHRINKAGE_ESTIMATORS, kl_matrix, nearest_affordances, shrunk_gaussian
+from affordlearn.analysis.selection import column_magnitudes, per_split_normalised_weights
+from affordlearn.analysis.table2 import comparison_markdown, table2_frame, table2_latex, table2_markdown
+from affordlearn.errors import AffordlearnError
+from affordlearn.stages._analysis import read_columns, read_labels, save_figure, trained_affordances, upstream
+from affordlearn.stages._common import hydra_stage
+
+FLOAT_FORMAT = "%.10g"
+
+
+def run(cfg) -> artifacts.Artifact:
+    train = artifacts.resolve_input(cfg, "train")
+    features = upstream(cfg.get("outputs_root", "outputs"), train, "features")
+    settings = cfg.associate
+    if settings.estimator not in SHRINKAGE_ESTIMATORS:
+        raise AffordlearnError(f"associate.estimator={settings.estimator}: choose one of {', '.join(SHRINKAGE_ESTIMATORS)}")
+
+    def build(out: artifacts.Staging) -> None:
+        columns = read_columns(features)
+        _, affordances = read_labels(features)
+        transforms = trained_affordances(train, affordances, len(columns), out)
+
+        names, gaussians, fits = [], [], []
+        for affordance, L in transforms.items():
+            magnitudes = column_magnitudes(L)
+            if settings.normalise_splits:
+                samples, kept = per_split_normalised_weights(magnitudes)
+                dropped = int((~kept).sum())
+            else:
+                samples, dropped = magnitudes, 0
+            try:
+                gaussian = shrunk_gaussian(samples, settings.estimator)
+            except ValueError as err:
+                out.skip(affordance, f"no Gaussian over its {samples.shape[0]} magnitude vectors: {err}")
+                continue
+            names.append(affordance)
+            gaussians.append(gaussian)
+            fits.append({"affordance": affordance, "n_samples": gaussian.n_samples, "dropped_zero_splits": dropped,
+                         "shrinkage": gaussian.shrinkage, "mean_variance": float(np.trace(gaussian.cov) / gaussian.dim)})
+        if len(names) < int(settings.k_nearest) + 1:
+            raise AffordlearnError(
+                f"{train.path / 'models'}: {len(names)} usable affordance(s); Table 2 needs at least {int(settings.k_nearest) + 1}"
+            )
+
+        matrix = kl_matrix(gaussians)
+        nearest = nearest_affordances(matrix, names, int(settings.k_nearest))
+        pd.DataFrame(matrix, index=pd.Index(names, name="affordance"), columns=names).to_csv(out.dir / "kl.csv", float_format=FLOAT_FORMAT)
+        pd.DataFrame(fits).to_csv(out.dir / "gaussians.csv", index=False, float_format=FLOAT_FORMAT)
+        table = table2_frame(names, nearest)
+        table.to_csv(out.dir / "table2.csv", index=False, float_format=FLOAT_FORMAT)
+        (out.dir / "table2.md").write_text(table2_markdown(table))
+        (out.dir / "table2.tex").write_text(table2_latex(table))
+        (out.dir / "table2_vs_paper.md").write_text(comparison_markdown(table))
+        save_figure(figures.kl_heatmap(names, matrix, int(settings.k_nearest)), out.dir / "kl_heatmap",
+                    list(settings.formats), dpi=int(settings.dpi))
+
+        off_diagonal = matrix[~np.eye(len(names), dtype=bool)]
+        out.count(affordances=len(names), dims=len(columns),
+                  shared_with_paper=int(pd.to_numeric(table["shared_with_paper"], errors="coerce").fillna(0).sum()),
+                  max_asymmetry=float(np.max(np.abs(matrix - matrix.T))))
+        out.note("estimator", f"{settings.estimator}: {SHRINKAGE_ESTIMATORS[settings.estimator]}")
+        out.note("samples", "one per split: the column norms of L" + (", normalised to sum 1 per split (all-zero splits dropped)" if settings.normalise_splits else ""))
+        out.note("kl", "kl.csv[a, b] = KL(P_a || P_b) in nats; Table 2 lists, per row a, the b with the smallest values")
+        out.note("kl_range", {"min": float(off_diagonal.min()), "max": float(off_diagonal.max())})
+
+    return artifacts.produce(cfg, "associate", config={"associate": settings}, inputs={"train": train, "features": features}, build=build)
+
+
+main = hydra_stage("associate", run)

@@ -1,0 +1,78 @@
+"""`affordlearn associate` on a small fake train + features artifact."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))
+import _analysis_fakes as fakes  # noqa: E402
+
+from affordlearn.errors import AffordlearnError  # noqa: E402
+from affordlearn.stages import associate  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def pipeline(tmp_path_factory):
+    return fakes.make_pipeline(tmp_path_factory.mktemp("associate"))
+
+
+@pytest.fixture(scope="module")
+def artifact(pipeline):
+    return associate.run(fakes.compose("associate", pipeline["outputs"]))
+
+
+def test_kl_matrix_is_asymmetric_with_zero_diagonal(artifact):
+    kl = pd.read_csv(artifact.file("kl.csv"), index_col="affordance")
+    assert list(kl.index) == list(kl.columns) == fakes.TRAINED
+    matrix = kl.to_numpy()
+    np.testing.assert_array_equal(np.diag(matrix), 0.0)
+    off = ~np.eye(len(matrix), dtype=bool)
+    assert (matrix[off] > 0).all()
+    assert np.abs(matrix - matrix.T).max() > 1e-3 * matrix[off].max()
+
+
+def test_table2_pairs_affordances_with_the_same_profile(artifact):
+    table = pd.read_csv(artifact.file("table2.csv")).set_index("affordance")
+    assert table.loc["rolling", "nearest_1"] == "tool"
+    assert table.loc["tool", "nearest_1"] == "rolling"
+    assert table.loc["stacking", "nearest_1"] == "stirring"
+    assert table.loc["stirring", "nearest_1"] == "stacking"
+    assert (table["kl_1"] <= table["kl_2"]).all() and (table["kl_2"] <= table["kl_3"]).all()
+    # the paper lists tool's three nearest as handle grasping, scraping, stirring
+    assert table.loc["tool", "paper_1"] == "handle_grasping"
+    md = artifact.file("table2.md").read_text()
+    assert "| **Rolling** | Tool (" in md
+    tex = artifact.file("table2.tex").read_text()
+    assert r"\begin{tabular}" in tex and r"\textbf{Rolling} & Tool" in tex
+    assert artifact.file("kl_heatmap.png").stat().st_size > 1000
+
+
+def test_manifest_names_the_estimator(artifact):
+    assert artifact.manifest["notes"]["estimator"].startswith("oas:")
+    assert artifact.manifest["notes"]["not_trained"] == ["spraying"]
+    fits = pd.read_csv(artifact.file("gaussians.csv"))
+    assert ((fits["shrinkage"] > 0) & (fits["shrinkage"] <= 1)).all()
+    assert (fits["n_samples"] == fakes.N_SPLITS).all()
+
+
+def test_ledoit_wolf_gives_the_same_nearest(pipeline, artifact):
+    other = associate.run(fakes.compose("associate", pipeline["outputs"], ["associate.estimator=ledoit_wolf"]))
+    assert other.key != artifact.key
+    a = pd.read_csv(artifact.file("table2.csv"))["nearest_1"].tolist()
+    b = pd.read_csv(other.file("table2.csv"))["nearest_1"].tolist()
+    assert a == b
+
+
+def test_unknown_estimator_is_a_one_line_error(pipeline):
+    with pytest.raises(AffordlearnError, match="associate.estimator=sample"):
+        associate.run(fakes.compose("associate", pipeline["outputs"], ["associate.estimator=sample"]))
+
+
+def test_too_few_affordances(pipeline):
+    with pytest.raises(AffordlearnError, match="Table 2 needs at least"):
+        associate.run(fakes.compose("associate", pipeline["outputs"], ["associate.k_nearest=4"]))
