@@ -1,0 +1,3 @@
+# @package _global_
+# `+affordance=containing`: train / evaluate only this affordance (omit for every affordance of the dataset)
+affordance: containing

@@ -1,0 +1,175 @@
+"""The paper's baselines: kNN and linear SVM with the PCA dimension chosen by cross-validation.
+
+Paper, Experiments/Classification: "For the kNN and SVMs, we also cross-validate against a PCA
+projection between 0-min(dim(X), 20) dimensions where 0 means no PCA is performed", k = 3, and a
+linear-kernel LibSVM. The grid is p in {0, 1, ..., p_max}, so a naive search refits 21 models per
+fold. Two facts make the whole grid cost about one fit per fold:
+
+- PCA to p components is the first p columns of PCA to p_max components (same SVD), so PCA is
+  fitted once per fold and sliced;
+- squared distances and linear kernels are sums over the projected coordinates, so the p-th
+  distance / Gram matrix is the (p-1)-th plus one rank-one term. kNN then needs only a sort per p,
+  and the SVM is LibSVM with the precomputed linear kernel (identical to ``kernel="linear"``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from sklearn.svm import SVC
+
+from affordlearn.evaluation.metrics import f1_score
+
+
+def pca_basis(X: np.ndarray, n_components: int) -> tuple[np.ndarray, np.ndarray]:
+    """Mean and the first principal axes of X (rows of ``components``), signs made deterministic.
+
+    Returns
+    -------
+    mean : ndarray of shape (D,)
+    components : ndarray of shape (q, D), q = min(n_components, N, D)
+    """
+    mean = X.mean(axis=0)
+    _, _, vt = np.linalg.svd(X - mean, full_matrices=False)
+    q = min(int(n_components), vt.shape[0])
+    components = vt[:q]
+    # Same sign convention as scikit-learn's svd_flip: largest |loading| of each axis positive.
+    signs = np.sign(components[np.arange(q), np.argmax(np.abs(components), axis=1)])
+    signs[signs == 0] = 1.0
+    return mean, components * signs[:, None]
+
+
+def pca_grid(n_features: int, max_components: int) -> list[int]:
+    """The paper's grid {0 (no PCA), 1, ..., min(D, max_components)}."""
+    return list(range(0, min(int(n_features), int(max_components)) + 1))
+
+
+def knn_vote_share(sqdist: np.ndarray, y_train: np.ndarray, k: int) -> np.ndarray:
+    """Fraction of the k nearest training samples (rows of ``sqdist``: queries) that are positive.
+
+    Ties in distance are broken by training index (stable sort), so results are reproducible.
+    """
+    k = min(int(k), sqdist.shape[1])
+    nearest = np.argsort(sqdist, axis=1, kind="stable")[:, :k]
+    return np.asarray(y_train, dtype=float)[nearest].mean(axis=1)
+
+
+def _squared_distances(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    sq = (A * A).sum(1)[:, None] + (B * B).sum(1)[None, :] - 2.0 * A @ B.T
+    return np.maximum(sq, 0.0)
+
+
+def _fit_predict_svm(K_train: np.ndarray, y_train: np.ndarray, K_query: np.ndarray, C: float) -> np.ndarray:
+    """Linear SVM via LibSVM on a precomputed linear kernel; one-class training predicts that class."""
+    y_train = np.asarray(y_train, dtype=bool)
+    if y_train.all() or not y_train.any():
+        return np.full(K_query.shape[0], bool(y_train[0]))
+    svm = SVC(kernel="precomputed", C=C)
+    svm.fit(K_train, y_train.astype(int))
+    return svm.predict(K_query).astype(bool)
+
+
+def predictions_over_pca_grid(
+    method: str,
+    X_train: np.ndarray,
+    y_train: np.ndarray,
+    X_query: np.ndarray,
+    ps: list[int],
+    *,
+    k: int = 3,
+    C: float = 1.0,
+) -> np.ndarray:
+    """Predictions on ``X_query`` of ``method`` ("knn" or "svm") for every PCA dimension in ``ps``.
+
+    PCA is fitted on ``X_train`` only. p = 0 means the original features. A p larger than the
+    rank available (N - 1 or D) uses all available components.
+
+    Returns
+    -------
+    pred : ndarray of bool, shape (len(ps), n_query)
+    """
+    if method not in ("knn", "svm"):
+        raise ValueError(f"unknown baseline method {method!r}; expected 'knn' or 'svm'")
+    ps = [int(p) for p in ps]
+    y_train = np.asarray(y_train, dtype=bool)
+    out = np.zeros((len(ps), X_query.shape[0]), dtype=bool)
+    p_max = max(ps)
+
+    def predict(M_train: np.ndarray, M_query: np.ndarray) -> np.ndarray:
+        # M_* is a squared-distance matrix for kNN, a Gram matrix for the SVM.
+        if method == "knn":
+            return knn_vote_share(M_query, y_train, k) * k > k / 2.0
+        return _fit_predict_svm(M_train, y_train, M_query, C)
+
+    if 0 in ps:
+        if method == "knn":
+            full = predict(None, _squared_distances(X_query, X_train))
+        else:
+            full = predict(X_train @ X_train.T, X_query @ X_train.T)
+        out[[i for i, p in enumerate(ps) if p == 0]] = full
+    if p_max == 0:
+        return out
+    mean, components = pca_basis(X_train, p_max)
+    Z_train = (X_train - mean) @ components.T
+    Z_query = (X_query - mean) @ components.T
+    q = components.shape[0]
+    M_train = np.zeros((X_train.shape[0], X_train.shape[0]))
+    M_query = np.zeros((X_query.shape[0], X_train.shape[0]))
+    by_p: dict[int, np.ndarray] = {}
+    for p in range(1, p_max + 1):
+        if p <= q:
+            zt, zq = Z_train[:, p - 1], Z_query[:, p - 1]
+            if method == "knn":
+                M_query += (zq[:, None] - zt[None, :]) ** 2
+            else:
+                M_train += np.outer(zt, zt)
+                M_query += np.outer(zq, zt)
+        if p in ps:
+            by_p[p] = predict(M_train, M_query) if p <= q or p - 1 not in by_p else by_p[p - 1]
+    for i, p in enumerate(ps):
+        if p > 0:
+            out[i] = by_p[p]
+    return out
+
+
+@dataclass(frozen=True)
+class BaselineResult:
+    """Outcome of one baseline on one split: chosen PCA dimension, CV F1 per p, test predictions."""
+
+    p: int
+    cv_f1: np.ndarray
+    y_pred: np.ndarray
+
+
+def cross_validated_baseline(
+    method: str,
+    X_train: np.ndarray,
+    y_train: np.ndarray,
+    X_test: np.ndarray,
+    folds: list[tuple[np.ndarray, np.ndarray]],
+    ps: list[int],
+    *,
+    k: int = 3,
+    C: float = 1.0,
+) -> BaselineResult:
+    """Choose p by mean F1 over the CV folds (the smallest p on ties), refit, predict the test split.
+
+    Parameters
+    ----------
+    method : {"knn", "svm"}
+    X_train, y_train : standardised training split and its labels
+    X_test : standardised test split (same scaler)
+    folds : list of (train indices, validation indices) into the training split
+    ps : PCA dimensions to try (0 = none)
+    """
+    y_train = np.asarray(y_train, dtype=bool)
+    cv_f1 = np.zeros(len(ps))
+    for tr, va in folds:
+        pred = predictions_over_pca_grid(method, X_train[tr], y_train[tr], X_train[va], ps, k=k, C=C)
+        cv_f1 += np.array([f1_score(y_train[va], row) for row in pred])
+    cv_f1 /= max(len(folds), 1)
+    best = int(np.argmax(cv_f1))  # argmax returns the first maximum: the smallest p on ties
+    p = int(ps[best])
+    y_pred = predictions_over_pca_grid(method, X_train, y_train, X_test, [p], k=k, C=C)[0]
+    return BaselineResult(p=p, cv_f1=cv_f1, y_pred=y_pred)

@@ -1,0 +1,43 @@
+"""Binary classification scores, computed from the confusion counts (no warnings, no NaN).
+
+F1, precision and recall are 0 when undefined (no predicted or no true positives), the
+convention of scikit-learn's ``zero_division=0``: an affordance that is never predicted scores 0.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+SCORE_NAMES = ("f1", "accuracy", "precision", "recall")
+
+
+def confusion_counts(y_true: np.ndarray, y_pred: np.ndarray) -> tuple[int, int, int, int]:
+    """(true positives, false positives, false negatives, true negatives)."""
+    t = np.asarray(y_true).astype(bool)
+    p = np.asarray(y_pred).astype(bool)
+    if t.shape != p.shape:
+        raise ValueError(f"y_true has shape {t.shape} but y_pred {p.shape}")
+    tp = int(np.sum(t & p))
+    fp = int(np.sum(~t & p))
+    fn = int(np.sum(t & ~p))
+    tn = int(np.sum(~t & ~p))
+    return tp, fp, fn, tn
+
+
+def f1_score(y_true: np.ndarray, y_pred: np.ndarray) -> float:
+    """F1 of the positive class: 2 TP / (2 TP + FP + FN), 0 when that is 0/0."""
+    tp, fp, fn, _ = confusion_counts(y_true, y_pred)
+    denom = 2 * tp + fp + fn
+    return 2.0 * tp / denom if denom else 0.0
+
+
+def binary_scores(y_true: np.ndarray, y_pred: np.ndarray) -> dict[str, float]:
+    """F1, accuracy, precision and recall of binary predictions."""
+    tp, fp, fn, tn = confusion_counts(y_true, y_pred)
+    n = tp + fp + fn + tn
+    return {
+        "f1": 2.0 * tp / (2 * tp + fp + fn) if (2 * tp + fp + fn) else 0.0,
+        "accuracy": (tp + tn) / n if n else 0.0,
+        "precision": tp / (tp + fp) if (tp + fp) else 0.0,
+        "recall": tp / (tp + fn) if (tp + fn) else 0.0,
+    }

@@ -1,0 +1,165 @@
+"""One (affordance, split) job of the paper's protocol: LMCA-R, the baselines, the d ablation.
+
+Each function takes the whole dataset plus one split's training mask and CV fold ids and returns
+plain numbers and arrays, so the stages can run the jobs in parallel and write whatever they
+need. The scaler is always fitted on the training split only ("we standardize all data").
+"""
+
+from __future__ import annotations
+
+from typing import Any, Mapping
+
+import numpy as np
+from sklearn.preprocessing import StandardScaler
+
+from affordlearn.evaluation.baselines import cross_validated_baseline, pca_grid
+from affordlearn.evaluation.metrics import binary_scores
+from affordlearn.evaluation.splits import folds_to_indices
+
+
+def frac_nonzero_columns(L: np.ndarray) -> float:
+    """Fraction of the columns (input features) of L with a non-zero norm: the features kept."""
+    L = np.asarray(L)
+    return float(np.mean(np.linalg.norm(L, axis=0) > 0.0)) if L.size else 0.0
+
+
+def standardise_split(X: np.ndarray, train_mask: np.ndarray) -> tuple[np.ndarray, np.ndarray, StandardScaler]:
+    """(standardised training rows, standardised test rows, the scaler fitted on training rows)."""
+    scaler = StandardScaler().fit(X[train_mask])
+    return scaler.transform(X[train_mask]), scaler.transform(X[~train_mask]), scaler
+
+
+def _lmca_kwargs(model: Mapping[str, Any]) -> dict[str, Any]:
+    return {
+        "n_components": int(model["n_components"]),
+        "n_neighbors": int(model["n_neighbors"]),
+        "max_iter": int(model["max_iter"]),
+        "tol": float(model["tol"]),
+    }
+
+
+def train_lmca_split(
+    X: np.ndarray,
+    y: np.ndarray,
+    train_mask: np.ndarray,
+    fold: np.ndarray,
+    model: Mapping[str, Any],
+    seed: int,
+) -> dict[str, Any]:
+    """Cross-validate c and lambda of LMCA-R on the training split, refit, score the test split.
+
+    Parameters
+    ----------
+    X : ndarray (N, D), raw features; y : ndarray (N,) binary labels
+    train_mask : ndarray of bool (N,)
+    fold : ndarray of int (N,), CV fold of every training sample (ignored for test samples)
+    model : the ``model`` config (n_components, n_neighbors, max_iter, tol, cs, lams)
+    seed : int, the estimator's random_state
+
+    Returns
+    -------
+    dict with L (d, D), c, lam, cv_f1 (best mean CV F1), cv_scores (len(cs), len(lams)),
+    scaler_mean, scaler_scale (D,), y_pred (test samples, in index order), scores
+    (f1, accuracy, precision, recall) and frac_nonzero.
+    """
+    from affordlearn.learn import LMCACV
+
+    train_mask = np.asarray(train_mask, dtype=bool)
+    Xs_train, Xs_test, scaler = standardise_split(X, train_mask)
+    y_train = np.asarray(y, dtype=bool)[train_mask]
+    y_test = np.asarray(y, dtype=bool)[~train_mask]
+    cs = [float(v) for v in model["cs"]]
+    lams = [float(v) for v in model["lams"]]
+    search = LMCACV(cs=cs, lams=lams, cv=folds_to_indices(np.asarray(fold)[train_mask]),
+                    random_state=int(seed), **_lmca_kwargs(model))
+    search.fit(Xs_train, y_train.astype(int))
+    y_pred = np.asarray(search.predict(Xs_test)).astype(bool)
+    L = np.asarray(search.components_, dtype=float)
+    return {
+        "L": L,
+        "c": float(search.best_c_),
+        "lam": float(search.best_lam_),
+        "cv_f1": float(search.best_score_),
+        "cv_scores": cv_score_grid(search.cv_results_, cs, lams),
+        "scaler_mean": scaler.mean_.astype(float),
+        "scaler_scale": scaler.scale_.astype(float),
+        "y_pred": y_pred,
+        "scores": binary_scores(y_test, y_pred),
+        "frac_nonzero": frac_nonzero_columns(L),
+    }
+
+
+def cv_score_grid(cv_results: Mapping[str, Any], cs: list[float], lams: list[float]) -> np.ndarray:
+    """Mean CV F1 as a (len(cs), len(lams)) grid from ``cv_results_`` (NaN where absent)."""
+    grid = np.full((len(cs), len(lams)), np.nan)
+    params_c = np.asarray(cv_results_column(cv_results, ("param_c", "c")), dtype=float)
+    params_lam = np.asarray(cv_results_column(cv_results, ("param_lam", "lam")), dtype=float)
+    scores = np.asarray(cv_results_column(cv_results, ("mean_test_score", "mean_f1", "mean_score")), dtype=float)
+    for c, lam, score in zip(params_c, params_lam, scores):
+        i = int(np.argmin(np.abs(np.asarray(cs) - c)))
+        j = int(np.argmin(np.abs(np.asarray(lams) - lam)))
+        grid[i, j] = score
+    return grid
+
+
+def cv_results_column(cv_results: Mapping[str, Any], names: tuple[str, ...]) -> Any:
+    for name in names:
+        if name in cv_results:
+            return cv_results[name]
+    raise KeyError(f"cv_results_ has none of {names}; it has {sorted(cv_results)}")
+
+
+def lmca_fixed_params(
+    X: np.ndarray,
+    y: np.ndarray,
+    train_mask: np.ndarray,
+    model: Mapping[str, Any],
+    c: float,
+    lam: float,
+    n_components: int,
+    seed: int,
+) -> dict[str, float]:
+    """Fit LMCA-R with given c, lambda and projection dimension on the training split; test scores."""
+    from affordlearn.learn import LMCAClassifier
+
+    train_mask = np.asarray(train_mask, dtype=bool)
+    Xs_train, Xs_test, _ = standardise_split(X, train_mask)
+    y = np.asarray(y, dtype=bool)
+    kwargs = _lmca_kwargs(model)
+    kwargs["n_components"] = int(n_components)
+    clf = LMCAClassifier(c=float(c), lam=float(lam), random_state=int(seed), **kwargs)
+    clf.fit(Xs_train, y[train_mask].astype(int))
+    y_pred = np.asarray(clf.predict(Xs_test)).astype(bool)
+    scores = binary_scores(y[~train_mask], y_pred)
+    scores["frac_nonzero"] = frac_nonzero_columns(clf.components_)
+    return scores
+
+
+def baseline_split(
+    method: str,
+    X: np.ndarray,
+    y: np.ndarray,
+    train_mask: np.ndarray,
+    fold: np.ndarray,
+    *,
+    k: int,
+    C: float,
+    pca_max_components: int,
+) -> dict[str, Any]:
+    """A baseline ("knn" or "svm") on one split: PCA dimension by CV F1, test scores.
+
+    Returns a dict with p (chosen PCA dimension), cv_f1 (best mean CV F1), y_pred and scores.
+    """
+    train_mask = np.asarray(train_mask, dtype=bool)
+    Xs_train, Xs_test, _ = standardise_split(X, train_mask)
+    y = np.asarray(y, dtype=bool)
+    ps = pca_grid(X.shape[1], pca_max_components)
+    result = cross_validated_baseline(
+        method, Xs_train, y[train_mask], Xs_test, folds_to_indices(np.asarray(fold)[train_mask]), ps, k=k, C=C
+    )
+    return {
+        "p": result.p,
+        "cv_f1": float(np.max(result.cv_f1)),
+        "y_pred": result.y_pred,
+        "scores": binary_scores(y[~train_mask], result.y_pred),
+    }

@@ -1,0 +1,186 @@
+"""evaluate: kNN / SVM / CNN-SVM on the train artifact's splits; Table 1, paper comparison, ablation.
+
+Reads the latest train artifact (or ``inputs.train=<key>``) and the features artifact it was
+trained on; the baselines use exactly its training masks and CV folds. Writes
+``table1.{csv,md,tex}``, ``paper_comparison.{csv,md,tex}``, ``per_split.csv`` and, with
+``ablation=true``, ``ablation.{csv,md,tex}`` (LMCA-R F1 against the projection dimension d,
+reusing each split's CV-chosen c and lambda).
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from functools import partial
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from omegaconf import DictConfig, OmegaConf
+
+from affordlearn import artifacts
+from affordlearn.errors import AffordlearnError
+from affordlearn.evaluation import tables
+from affordlearn.evaluation.paper import METHODS
+from affordlearn.evaluation.protocol import baseline_split, lmca_fixed_params
+from affordlearn.parallel import parallel_map
+from affordlearn.stages._common import hydra_stage
+from affordlearn.stages.train import binary_labels, load_features, with_affordance_check
+
+log = logging.getLogger("affordlearn.evaluate")
+
+NO_CNN = "not run: no CNN model"
+
+
+def load_cnn(features: artifacts.Artifact, captures: np.ndarray) -> np.ndarray | None:
+    """The CNN embedding in the order of ``captures``, or None when the features stage had no model."""
+    path = features.path / "cnn.npz"
+    if not path.exists():
+        return None
+    with np.load(path, allow_pickle=False) as npz:
+        E = np.asarray(npz["E"], dtype=np.float64)
+        cnn_captures = np.asarray(npz["captures"]).astype(str)
+    position = {c: i for i, c in enumerate(cnn_captures)}
+    missing = [c for c in captures if c not in position]
+    if missing:
+        raise AffordlearnError(f"{path}: no CNN embedding for {len(missing)} captures, e.g. {missing[0]}")
+    return E[[position[c] for c in captures]]
+
+
+def load_models(train: artifacts.Artifact, affordances: list[str]) -> dict[str, dict[str, np.ndarray]]:
+    models = {}
+    for affordance in affordances:
+        with np.load(train.file(f"models/{affordance}.npz"), allow_pickle=False) as npz:
+            models[affordance] = {k: npz[k] for k in ("train", "fold", "seeds", "status", "c", "lam", "y")}
+    return models
+
+
+def _baselines_job(item: dict[str, Any], X: np.ndarray, E: np.ndarray | None, params: dict[str, Any]) -> list[dict]:
+    rows = []
+    for method, features in (("knn", X), ("svm", X), ("cnn_svm", E)):
+        if features is None:
+            continue
+        started = time.perf_counter()
+        res = baseline_split("knn" if method == "knn" else "svm", features, item["y"], item["train"],
+                             item["fold"], k=params["knn_neighbors"], C=params["svm_c"],
+                             pca_max_components=params["pca_max_components"])
+        rows.append({"method": method, "p": res["p"], "cv_f1": res["cv_f1"], **res["scores"],
+                     "seconds": time.perf_counter() - started})
+    return rows
+
+
+def _ablation_job(item: dict[str, Any], X: np.ndarray, model: dict[str, Any]) -> dict[str, Any]:
+    scores = lmca_fixed_params(X, item["y"], item["train"], model, item["c"], item["lam"], item["d"], item["seed"])
+    return {"d": item["d"], **scores}
+
+
+def run(cfg: DictConfig) -> artifacts.Artifact:
+    train = artifacts.resolve_input(cfg, "train")
+    features_key = train.manifest.get("inputs", {}).get("features", {}).get("key")
+    if not features_key:
+        raise AffordlearnError(f"{train.path / artifacts.MANIFEST}: no features input recorded")
+    features = artifacts.load(cfg.get("outputs_root", "outputs"), "features", features_key)
+    X, captures, _, labels = load_features(features)
+    labels_path = features.path / "labels.csv"
+    trained = list(train.config.get("affordances", []))
+    chosen = cfg.get("affordance")
+    if chosen is not None and chosen not in trained:
+        raise AffordlearnError(f"{train.path}: affordance '{chosen}' was not trained; trained: {', '.join(trained)}")
+    affordances = [chosen] if chosen is not None else trained
+    params = OmegaConf.to_container(cfg.evaluate, resolve=True)
+    model = dict(train.config["model"])
+    ablation = bool(cfg.get("ablation", False))
+    config = {"evaluate": params, "ablation": ablation, "affordances": affordances}
+
+    def build(out: artifacts.Staging) -> None:
+        started = time.perf_counter()
+        E = load_cnn(features, captures)
+        method_status = {m: "ok" for m in METHODS}
+        if E is None:
+            method_status["cnn_svm"] = NO_CNN
+            out.note("cnn_svm", NO_CNN)
+        models = load_models(train, affordances)
+        lmca_rows = pd.read_csv(train.file("results.csv"))
+        lmca_rows = lmca_rows[lmca_rows["affordance"].isin(affordances)]
+
+        jobs, counts, affordance_status = [], {}, {}
+        for affordance in affordances:
+            m = models[affordance]
+            y = binary_labels(labels, affordance, labels_path)
+            if not np.array_equal(y, m["y"].astype(bool)):
+                raise AffordlearnError(f"{labels_path}: labels of '{affordance}' differ from those it was trained on")
+            counts[affordance] = (int(y.sum()), int((~y).sum()))
+            status = [str(s) for s in m["status"]]
+            ok_splits = [s for s, st in enumerate(status) if st == "ok"]
+            affordance_status[affordance] = "ok" if ok_splits else status[0]
+            jobs += [{"affordance": affordance, "split": s, "y": y, "train": m["train"][s], "fold": m["fold"][s],
+                      "seed": int(m["seeds"][s]), "c": float(m["c"][s]), "lam": float(m["lam"][s])}
+                     for s in ok_splits]
+
+        base_started = time.perf_counter()
+        baseline_rows = parallel_map(partial(_baselines_job, X=X, E=E, params=params), jobs,
+                                     n_jobs=int(cfg.n_jobs), desc="evaluate baselines (affordance x split)")
+        base_seconds = time.perf_counter() - base_started
+        rows = []
+        for job, job_rows in zip(jobs, baseline_rows):
+            rows += [{"affordance": job["affordance"], "split": job["split"], **r} for r in job_rows]
+        for _, r in lmca_rows[lmca_rows["status"] == "ok"].iterrows():
+            rows.append({"affordance": r["affordance"], "split": int(r["split"]), "method": "lmca",
+                         **{k: float(r[k]) for k in ("f1", "accuracy", "precision", "recall", "frac_nonzero",
+                                                     "cv_f1")}})
+        per_split = pd.DataFrame(rows).sort_values(["affordance", "split", "method"], kind="stable")
+        per_split.drop(columns=["seconds"], errors="ignore").to_csv(
+            out.dir / "per_split.csv", index=False, float_format="%.6g")
+
+        table = tables.table1_frame(per_split, counts, affordance_status, method_status)
+        table.to_csv(out.dir / "table1.csv", index=False, float_format="%.6g")
+        header, body = tables.table1_cells(table, method_status)
+        (out.dir / "table1.md").write_text(tables.render_markdown(header, body))
+        (out.dir / "table1.tex").write_text(tables.render_latex(
+            header, body, "Affordance classification: test F1 (accuracy %) averaged over the splits; LMCA-R "
+            "also gives the % of features kept. Bold: best F1 of the row.", "table:affordance-classification"))
+
+        comparison = tables.paper_comparison_frame(table, method_status)
+        comparison.to_csv(out.dir / "paper_comparison.csv", index=False, float_format="%.6g")
+        header, body = tables.paper_comparison_cells(comparison)
+        (out.dir / "paper_comparison.md").write_text(tables.render_markdown(header, body))
+        (out.dir / "paper_comparison.tex").write_text(tables.render_latex(
+            header, body, "Average F1 (accuracy %) of this run beside the averages published in Table 1 of "
+            "Hjelm et al. (2019), a different dataset.", "table:paper-comparison"))
+
+        ablation_seconds = 0.0
+        if ablation:
+            dims = [int(d) for d in params["ablation_dims"]]
+            items = [{**job, "d": d} for job in jobs for d in dims]
+            abl_started = time.perf_counter()
+            abl = parallel_map(partial(_ablation_job, X=X, model=model), items, n_jobs=int(cfg.n_jobs),
+                               desc=f"evaluate ablation (d in {dims})")
+            ablation_seconds = time.perf_counter() - abl_started
+            abl_frame = pd.DataFrame([{"affordance": it["affordance"], "split": it["split"], **r}
+                                      for it, r in zip(items, abl)])
+            abl_frame.to_csv(out.dir / "ablation_per_split.csv", index=False, float_format="%.6g")
+            abl_table = tables.ablation_frame(abl_frame)
+            abl_table.to_csv(out.dir / "ablation.csv", index=False, float_format="%.6g")
+            header, body = tables.ablation_cells(abl_table)
+            (out.dir / "ablation.md").write_text(tables.render_markdown(header, body))
+            (out.dir / "ablation.tex").write_text(tables.render_latex(
+                header, body, "LMCA-R mean test F1 against the projection dimension d, with each split's "
+                "CV-chosen c and lambda.", "table:ablation-d"))
+
+        total = time.perf_counter() - started
+        out.count(affordances=len(affordances), jobs=len(jobs),
+                  trainable_affordances=sum(1 for s in affordance_status.values() if s == "ok"))
+        out.note("timing_seconds", {"baselines": round(base_seconds, 2), "ablation": round(ablation_seconds, 2),
+                                    "total": round(total, 2), "n_jobs": int(cfg.n_jobs)})
+        average = table[table["affordance"] == "average"].iloc[0]
+        log.info("evaluate: average F1 kNN %.3f, LMCA-R %.3f, SVM %.3f, CNN-SVM %s", average["knn_f1"],
+                 average["lmca_f1"], average["svm_f1"],
+                 f"{average['cnn_svm_f1']:.3f}" if method_status["cnn_svm"] == "ok" else NO_CNN)
+        log.info("evaluate: baselines %.1f s, ablation %.1f s, total %.1f s on %d workers",
+                 base_seconds, ablation_seconds, total, int(cfg.n_jobs))
+
+    return artifacts.produce(cfg, "evaluate", config=config, inputs={"train": train, "features": features},
+                             build=build)
+
+
+main = with_affordance_check("evaluate", hydra_stage("evaluate", run))

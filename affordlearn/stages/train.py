@@ -1,0 +1,296 @@
+"""train: LMCA-R per affordance over seeded stratified 70/30 splits, CV over c and lambda (SPEC 5).
+
+Reads the latest features artifact (or ``inputs.features=<key>``); writes ``splits.npz``,
+``models/<affordance>.npz``, ``results.csv`` and ``predictions.csv`` (docs/ARCHITECTURE.md).
+Every (affordance, split) pair is one job of :func:`affordlearn.parallel.parallel_map`.
+"""
+
+from __future__ import annotations
+
+import csv
+import logging
+import re
+import sys
+import time
+from functools import partial
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from omegaconf import DictConfig, OmegaConf
+
+from affordlearn import artifacts
+from affordlearn.errors import AffordlearnError
+from affordlearn.evaluation.protocol import train_lmca_split
+from affordlearn.evaluation.splits import (
+    affordance_seed,
+    group_class_counts,
+    split_seeds,
+    stratified_folds,
+    stratified_splits,
+    trainability,
+)
+from affordlearn.parallel import parallel_map
+from affordlearn.stages._common import CONF_DIR, hydra_stage
+
+log = logging.getLogger("affordlearn.train")
+
+RESULT_COLUMNS = ["affordance", "split", "status", "f1", "accuracy", "precision", "recall",
+                  "frac_nonzero", "c", "lam", "cv_f1", "n_train_pos", "n_train_neg", "n_test_pos", "n_test_neg"]
+
+
+# --------------------------------------------------------------------------------------------
+# `+affordance=<name>`: checked before Hydra composes, so a typo is one line, not a help page.
+
+def valid_affordance_names() -> list[str]:
+    """The affordance config group's options: one file per affordance in conf/affordance/."""
+    return sorted(p.stem for p in (Path(CONF_DIR) / "affordance").glob("*.yaml"))
+
+
+_AFFORDANCE_OVERRIDE = re.compile(r"^\+{0,2}affordance=(?P<value>.*)$")
+
+
+def check_affordance_overrides(argv: list[str]) -> str | None:
+    """The one-line error for an unknown ``affordance=`` choice in ``argv``, or None.
+
+    Plain names and comma-separated sweeps (``+affordance=stirring,pouring``) are checked;
+    Hydra's sweep functions (``choice(...)``, ``glob(...)``) are left to Hydra.
+    """
+    valid = valid_affordance_names()
+    for arg in argv:
+        match = _AFFORDANCE_OVERRIDE.match(arg)
+        if not match or not re.fullmatch(r"[\w,]+", match["value"]):
+            continue
+        for name in match["value"].split(","):
+            if name not in valid:
+                return f"unknown affordance '{name}'; valid affordances: {', '.join(valid)}"
+    return None
+
+
+def with_affordance_check(stage: str, hydra_main):
+    """Wrap a Hydra main so an unknown affordance is a one-line error with exit status 2."""
+
+    def main() -> None:
+        problem = check_affordance_overrides(sys.argv[1:])
+        if problem is not None:
+            print(f"affordlearn {stage}: error: {problem}", file=sys.stderr, flush=True)
+            sys.exit(2)
+        hydra_main()
+
+    main.__name__ = f"{stage}_main"
+    return main
+
+
+# --------------------------------------------------------------------------------------------
+# Reading the features artifact.
+
+def load_features(features: artifacts.Artifact) -> tuple[np.ndarray, np.ndarray, np.ndarray, pd.DataFrame]:
+    """(X, captures, columns, labels) with the labels' rows in the order of ``captures``."""
+    path = features.file("features.npz")
+    with np.load(path, allow_pickle=False) as npz:
+        missing = {"X", "captures", "columns"} - set(npz.files)
+        if missing:
+            raise AffordlearnError(f"{path}: missing arrays {sorted(missing)}")
+        X = np.asarray(npz["X"], dtype=np.float64)
+        captures = np.asarray(npz["captures"]).astype(str)
+        columns = np.asarray(npz["columns"]).astype(str)
+    if X.ndim != 2 or X.shape[0] != captures.size or X.shape[1] != columns.size:
+        raise AffordlearnError(f"{path}: X has shape {X.shape} but {captures.size} captures and {columns.size} columns")
+    if not np.all(np.isfinite(X)):
+        raise AffordlearnError(f"{path}: X holds {int(np.sum(~np.isfinite(X)))} non-finite values")
+    labels_path = features.file("labels.csv")
+    labels = pd.read_csv(labels_path, dtype={"capture": str, "object": str})
+    for required in ("capture", "object"):
+        if required not in labels.columns:
+            raise AffordlearnError(f"{labels_path}: no '{required}' column")
+    labels = labels.set_index("capture")
+    absent = [c for c in captures if c not in labels.index]
+    if absent:
+        raise AffordlearnError(f"{labels_path}: no labels for {len(absent)} captures, e.g. {absent[0]}")
+    return X, captures, columns, labels.loc[captures].reset_index()
+
+
+def affordance_columns(labels: pd.DataFrame) -> list[str]:
+    """Label columns that are affordances: everything but capture/object/category/material."""
+    return [c for c in labels.columns if c not in ("capture", "object", "category", "material")]
+
+
+def selected_affordances(cfg: DictConfig, labels: pd.DataFrame, labels_path: Path) -> list[str]:
+    """``[cfg.affordance]`` when given (it must be a label column), else every affordance column."""
+    available = affordance_columns(labels)
+    chosen = cfg.get("affordance")
+    if chosen is None:
+        return available
+    if chosen not in available:
+        raise AffordlearnError(
+            f"{labels_path}: no affordance column '{chosen}'; the dataset has: {', '.join(available)}"
+        )
+    return [str(chosen)]
+
+
+def binary_labels(labels: pd.DataFrame, affordance: str, labels_path: Path) -> np.ndarray:
+    values = pd.to_numeric(labels[affordance], errors="coerce").to_numpy()
+    if np.any(~np.isin(values, (0, 1))):
+        raise AffordlearnError(f"{labels_path}: column '{affordance}' must hold only 0/1")
+    return values.astype(bool)
+
+
+def split_groups(cfg: DictConfig, labels: pd.DataFrame, labels_path: Path) -> np.ndarray | None:
+    group_by = cfg.split.get("group_by")
+    if group_by in (None, "", "capture"):
+        return None
+    if group_by not in labels.columns:
+        raise AffordlearnError(f"{labels_path}: split.group_by={group_by} but there is no such column")
+    return labels[group_by].astype(str).to_numpy()
+
+
+# --------------------------------------------------------------------------------------------
+# The plan: splits, folds, seeds and which splits can train, per affordance.
+
+def plan_affordance(
+    y: np.ndarray,
+    affordance: str,
+    *,
+    seed: int,
+    split_cfg: dict[str, Any],
+    n_neighbors: int,
+    groups: np.ndarray | None,
+) -> dict[str, Any]:
+    """Training masks (S, N), CV fold ids (S, N; -1 on test samples), seeds and status per split."""
+    n_splits = int(split_cfg["n_splits"])
+    rng = np.random.default_rng(affordance_seed(seed, affordance))
+    train = stratified_splits(y, n_splits, float(split_cfg["train_fraction"]), rng, groups)
+    seeds = split_seeds(seed, affordance, n_splits)
+    folds = np.full(train.shape, -1, dtype=np.int8)
+    status = []
+    group_problem = None
+    if groups is not None:
+        n_pos_groups, n_neg_groups = group_class_counts(y, groups)
+        if n_pos_groups < 2:
+            group_problem = f"not trainable: {n_pos_groups} positive {split_cfg['group_by']}s"
+        elif n_neg_groups < 2:
+            group_problem = f"not trainable: {n_neg_groups} negative {split_cfg['group_by']}s"
+    for s in range(n_splits):
+        mask = train[s]
+        folds[s, mask] = stratified_folds(
+            y[mask], int(split_cfg["cv_folds"]), np.random.default_rng(seeds[s]),
+            None if groups is None else groups[mask],
+        )
+        status.append(group_problem or trainability(y, mask, n_neighbors))
+    return {"train": train, "fold": folds, "seeds": seeds, "status": status}
+
+
+def _train_job(item: dict[str, Any], X: np.ndarray, model: dict[str, Any]) -> dict[str, Any]:
+    started = time.perf_counter()
+    result = train_lmca_split(X, item["y"], item["train"], item["fold"], model, item["seed"])
+    result["seconds"] = time.perf_counter() - started
+    return result
+
+
+# --------------------------------------------------------------------------------------------
+
+def run(cfg: DictConfig) -> artifacts.Artifact:
+    features = artifacts.resolve_input(cfg, "features")
+    X, captures, columns, labels = load_features(features)
+    labels_path = features.path / "labels.csv"
+    affordances = selected_affordances(cfg, labels, labels_path)
+    groups = split_groups(cfg, labels, labels_path)
+    model = OmegaConf.to_container(cfg.model, resolve=True)
+    split_cfg = OmegaConf.to_container(cfg.split, resolve=True)
+    config = {"model": model, "split": split_cfg, "seed": int(cfg.seed), "affordances": affordances}
+
+    def build(out: artifacts.Staging) -> None:
+        started = time.perf_counter()
+        n, d, D, S = X.shape[0], int(model["n_components"]), X.shape[1], int(split_cfg["n_splits"])
+        plans, jobs = {}, []
+        for affordance in affordances:
+            y = binary_labels(labels, affordance, labels_path)
+            plan = plan_affordance(y, affordance, seed=int(cfg.seed), split_cfg=split_cfg,
+                                   n_neighbors=int(model["n_neighbors"]), groups=groups)
+            if not y.any():
+                plan["status"] = ["no positives"] * S
+                out.skip(affordance, "no positives")
+            elif all(s != "ok" for s in plan["status"]):
+                out.skip(affordance, plan["status"][0])
+            plan["y"] = y
+            plans[affordance] = plan
+            jobs += [(affordance, s) for s in range(S) if plan["status"][s] == "ok"]
+        items = [{"y": plans[a]["y"], "train": plans[a]["train"][s], "fold": plans[a]["fold"][s],
+                  "seed": plans[a]["seeds"][s]} for a, s in jobs]
+        fit_started = time.perf_counter()
+        results = parallel_map(partial(_train_job, X=X, model=model), items, n_jobs=int(cfg.n_jobs),
+                               desc=f"train LMCA-R ({len(affordances)} affordances x {S} splits)")
+        fit_seconds = time.perf_counter() - fit_started
+        by_job = dict(zip(jobs, results))
+
+        (out.dir / "models").mkdir()
+        result_rows, prediction_rows = [], []
+        cs, lams = np.asarray(model["cs"], float), np.asarray(model["lams"], float)
+        for affordance in affordances:
+            plan = plans[affordance]
+            y = plan["y"]
+            arrays = {
+                "L": np.zeros((S, d, D)), "c": np.full(S, np.nan), "lam": np.full(S, np.nan),
+                "cv_f1": np.full(S, np.nan), "cv_scores": np.full((S, cs.size, lams.size), np.nan),
+                "scaler_mean": np.zeros((S, D)), "scaler_scale": np.ones((S, D)),
+            }
+            for s in range(S):
+                mask = plan["train"][s]
+                counts = {"n_train_pos": int(y[mask].sum()), "n_train_neg": int((~y[mask]).sum()),
+                          "n_test_pos": int(y[~mask].sum()), "n_test_neg": int((~y[~mask]).sum())}
+                row = {"affordance": affordance, "split": s, "status": plan["status"][s], **counts}
+                res = by_job.get((affordance, s))
+                if res is not None:
+                    arrays["L"][s] = res["L"]
+                    for key in ("c", "lam", "cv_f1"):
+                        arrays[key][s] = res[key]
+                    arrays["cv_scores"][s] = res["cv_scores"]
+                    arrays["scaler_mean"][s] = res["scaler_mean"]
+                    arrays["scaler_scale"][s] = res["scaler_scale"]
+                    row.update(res["scores"])
+                    row.update({"frac_nonzero": res["frac_nonzero"], "c": res["c"], "lam": res["lam"],
+                                "cv_f1": res["cv_f1"]})
+                    test_idx = np.flatnonzero(~mask)
+                    prediction_rows += [
+                        {"affordance": affordance, "split": s, "capture": captures[i],
+                         "y_true": int(y[i]), "y_pred": int(p)}
+                        for i, p in zip(test_idx, res["y_pred"])
+                    ]
+                result_rows.append(row)
+            np.savez_compressed(
+                out.dir / "models" / f"{affordance}.npz",
+                **arrays, cs=cs, lams=lams, train=plan["train"], fold=plan["fold"],
+                seeds=np.asarray(plan["seeds"], dtype=np.int64), status=np.asarray(plan["status"]),
+                y=y, captures=captures, columns=columns,
+            )
+        np.savez_compressed(
+            out.dir / "splits.npz",
+            train=np.stack([plans[a]["train"] for a in affordances]),
+            fold=np.stack([plans[a]["fold"] for a in affordances]),
+            affordances=np.asarray(affordances), captures=captures,
+        )
+        results_frame = pd.DataFrame(result_rows).reindex(columns=RESULT_COLUMNS)
+        results_frame.to_csv(out.dir / "results.csv", index=False, float_format="%.6g")
+        pd.DataFrame(prediction_rows, columns=["affordance", "split", "capture", "y_true", "y_pred"]).to_csv(
+            out.dir / "predictions.csv", index=False, quoting=csv.QUOTE_MINIMAL)
+        ok = results_frame[results_frame["status"] == "ok"]
+        total = time.perf_counter() - started
+        out.count(affordances=len(affordances), splits=S, fits=len(jobs),
+                  trainable_affordances=int(ok["affordance"].nunique()),
+                  cv_grid=int(cs.size * lams.size), cv_folds=int(split_cfg["cv_folds"]))
+        out.note("timing_seconds", {"lmca_cv_fits": round(fit_seconds, 2), "total": round(total, 2),
+                                    "per_fit_mean": round(float(np.mean([r["seconds"] for r in results])), 4)
+                                    if results else None, "n_jobs": int(cfg.n_jobs)})
+        out.note("protocol", "stratified random splits per affordance seeded by (seed, affordance); "
+                 "scaler fitted on each training split; c and lambda by mean F1 over the CV folds")
+        if len(ok):
+            log.info("train: mean test F1 %.3f over %d affordances", ok.groupby("affordance")["f1"].mean().mean(),
+                     ok["affordance"].nunique())
+        log.info("train: %d LMCA-R CV fits (%d c x %d lambda x %d folds each) in %.1f s on %d workers",
+                 len(jobs), cs.size, lams.size, int(split_cfg["cv_folds"]), fit_seconds, int(cfg.n_jobs))
+
+    return artifacts.produce(cfg, "train", config=config, inputs={"features": features}, build=build)
+
+
+main = with_affordance_check("train", hydra_stage("train", run))

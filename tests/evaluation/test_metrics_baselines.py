@@ -1,0 +1,123 @@
+import numpy as np
+import pytest
+from sklearn.decomposition import PCA
+from sklearn.metrics import accuracy_score, f1_score as sk_f1, precision_score, recall_score
+from sklearn.neighbors import KNeighborsClassifier
+from sklearn.svm import SVC
+
+from affordlearn.evaluation.baselines import (
+    cross_validated_baseline,
+    knn_vote_share,
+    pca_basis,
+    pca_grid,
+    predictions_over_pca_grid,
+)
+from affordlearn.evaluation.metrics import binary_scores, f1_score
+from affordlearn.evaluation.splits import folds_to_indices, stratified_folds
+
+
+def test_binary_scores_match_scikit_learn():
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        t = rng.random(40) < 0.3
+        p = rng.random(40) < 0.4
+        s = binary_scores(t, p)
+        assert s["f1"] == pytest.approx(sk_f1(t, p, zero_division=0))
+        assert s["accuracy"] == pytest.approx(accuracy_score(t, p))
+        assert s["precision"] == pytest.approx(precision_score(t, p, zero_division=0))
+        assert s["recall"] == pytest.approx(recall_score(t, p, zero_division=0))
+
+
+def test_f1_known_answers_and_degenerate_cases():
+    assert f1_score([1, 1, 0, 0], [1, 0, 1, 0]) == pytest.approx(0.5)
+    assert f1_score([0, 0], [0, 0]) == 0.0  # nothing to find, nothing predicted
+    assert binary_scores([1, 0], [0, 0]) == {"f1": 0.0, "accuracy": 0.5, "precision": 0.0, "recall": 0.0}
+    with pytest.raises(ValueError):
+        f1_score([1, 0], [1])
+
+
+def _data(n=90, D=12, seed=0):
+    rng = np.random.default_rng(seed)
+    y = rng.random(n) < 0.35
+    X = rng.normal(size=(n, D))
+    X[:, 0] += 1.5 * y
+    X[:, 3] -= 1.0 * y
+    return X, y
+
+
+def test_pca_basis_matches_scikit_learn_up_to_sign_and_slices():
+    X, _ = _data()
+    mean, comp = pca_basis(X, 5)
+    ref = PCA(n_components=5, svd_solver="full").fit(X)
+    assert np.allclose(mean, ref.mean_)
+    assert np.allclose(np.abs(comp @ ref.components_.T), np.eye(5), atol=1e-8)
+    _, comp3 = pca_basis(X, 3)
+    assert np.allclose(comp3, comp[:3])
+    assert pca_basis(X[:4], 10)[1].shape == (4, 12)
+
+
+def test_pca_grid():
+    assert pca_grid(234, 20) == list(range(21))
+    assert pca_grid(5, 20) == [0, 1, 2, 3, 4, 5]
+
+
+def test_knn_vote_share_and_stable_ties():
+    sq = np.array([[0.0, 1.0, 1.0, 4.0], [9.0, 1.0, 0.0, 0.0]])
+    y = np.array([1, 0, 1, 1])
+    assert np.allclose(knn_vote_share(sq, y, 3), [2 / 3, 2 / 3])
+    assert np.allclose(knn_vote_share(sq, y, 1), [1.0, 1.0])  # tie at 0.0 -> lower index (2)
+
+
+@pytest.mark.parametrize("p", [0, 1, 4, 12])
+def test_knn_over_the_pca_grid_equals_pca_then_kneighbors(p):
+    X, y = _data()
+    Xtr, ytr, Xq = X[:60], y[:60], X[60:]
+    ours = predictions_over_pca_grid("knn", Xtr, ytr, Xq, [0, 1, 4, 12], k=3)[[0, 1, 4, 12].index(p)]
+    if p:
+        pca = PCA(n_components=p, svd_solver="full").fit(Xtr)
+        Ztr, Zq = pca.transform(Xtr), pca.transform(Xq)
+    else:
+        Ztr, Zq = Xtr, Xq
+    ref = KNeighborsClassifier(3).fit(Ztr, ytr).predict(Zq)
+    assert np.array_equal(ours, ref)
+
+
+@pytest.mark.parametrize("p", [0, 2, 7])
+def test_svm_over_the_pca_grid_equals_pca_then_linear_svc(p):
+    X, y = _data(seed=2)
+    Xtr, ytr, Xq = X[:60], y[:60], X[60:]
+    ours = predictions_over_pca_grid("svm", Xtr, ytr, Xq, [0, 2, 7], C=0.5)[[0, 2, 7].index(p)]
+    if p:
+        pca = PCA(n_components=p, svd_solver="full").fit(Xtr)
+        Ztr, Zq = pca.transform(Xtr), pca.transform(Xq)
+    else:
+        Ztr, Zq = Xtr, Xq
+    ref = SVC(kernel="linear", C=0.5).fit(Ztr, ytr).predict(Zq).astype(bool)
+    assert np.mean(ours == ref) >= 0.97  # identical problem; LibSVM's tolerance may flip a margin point
+
+
+def test_p_beyond_the_rank_reuses_all_components():
+    X, y = _data(n=8, D=12)
+    pred = predictions_over_pca_grid("knn", X[:6], y[:6], X[6:], [5, 6, 9], k=3)
+    assert np.array_equal(pred[1], pred[2])  # 6 samples -> 6 axes; p = 9 uses those 6
+
+
+def test_one_class_training_predicts_that_class():
+    X, _ = _data(n=20)
+    pred = predictions_over_pca_grid("svm", X[:10], np.zeros(10, bool), X[10:], [0, 3])
+    assert not pred.any()
+
+
+def test_cross_validation_finds_the_informative_projection():
+    rng = np.random.default_rng(5)
+    n, D = 150, 30
+    y = rng.random(n) < 0.4
+    X = rng.normal(size=(n, D)) * 0.3
+    X[:, 0] = rng.normal(size=n) * 2.0 + 8.0 * y  # the dominant direction carries the class
+    fold = stratified_folds(y[:100], 5, np.random.default_rng(0))
+    res = cross_validated_baseline("knn", X[:100], y[:100], X[100:], folds_to_indices(fold), list(range(11)), k=3)
+    assert res.cv_f1.shape == (11,)
+    assert res.p >= 1 and res.p <= 3  # a few leading components beat the noisy full space
+    assert f1_score(y[100:], res.y_pred) > 0.8
+    with pytest.raises(ValueError):
+        predictions_over_pca_grid("tree", X, y, X, [0])
