@@ -16,3 +16,5 @@ hydra:
     subdir: ${hydra.job.num}
   job:
     chdir: false
+  help:
+    app_name: affordlearn ${hydra:job.config_name}
