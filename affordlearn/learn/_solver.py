@@ -1,0 +1,200 @@
+"""Accelerated proximal gradient for LMCA-R, and its starting point.
+
+FISTA (Beck and Teboulle 2009) with backtracking on the step size, the group
+soft-threshold as proximal step, and an adaptive restart of the momentum whenever
+the objective would go up (O'Donoghue and Candes 2015): the push term makes the
+objective non-convex, and the restart keeps the iterates monotone.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from affordlearn.learn._objective import column_norms, group_soft_threshold, penalty
+
+# Backtracking: shrink the step by this factor until the quadratic upper bound holds;
+# after an accepted step, try a slightly longer one next time (the local curvature
+# of the objective drops as impostors leave the margins).
+_STEP_SHRINK = 0.5
+_STEP_GROW = 1.2
+_MAX_BACKTRACKS = 60
+
+
+@dataclass
+class SolverResult:
+    """Outcome of :func:`minimize_lmca`."""
+
+    components: np.ndarray
+    objective: float
+    n_iter: int
+    step: float
+    converged: bool
+
+
+def initial_step(X, problem, c):
+    """A step size below 1 / (Lipschitz constant of the smooth gradient) at L = 0.
+
+    Near L = 0 the smooth part is the quadratic ``tr(L X^T G X L^T)`` with G the
+    Laplacian of pull weights ``w_i`` and push weights ``c w_i`` (every impostor
+    active), so ``||X||_2^2 * max degree`` bounds its curvature; backtracking
+    corrects it later, and the step grows when the bound is pessimistic.
+    """
+    x_norm_sq = _spectral_norm_sq(X)
+    n_neighbors = problem.n_neighbors
+    degree = problem.weights * n_neighbors * (1.0 + c * problem.n_samples)
+    return 1.0 / (4.0 * x_norm_sq * float(degree.max()) + 1e-12)
+
+
+def _spectral_norm_sq(X, n_iter=8):
+    """Largest eigenvalue of X^T X by power iteration on the smaller Gram side."""
+    gram_side = X if X.shape[0] <= X.shape[1] else X.T
+    vec = np.ones(gram_side.shape[0]) / np.sqrt(gram_side.shape[0])
+    estimate = 0.0
+    for _ in range(n_iter):
+        nxt = gram_side @ (gram_side.T @ vec)
+        estimate = float(np.linalg.norm(nxt))
+        if estimate == 0.0:
+            return 0.0
+        vec = nxt / estimate
+    # power iteration underestimates; the factor keeps the step safe
+    return 1.5 * estimate
+
+
+def minimize_lmca(X, problem, L0, *, c, lam, max_iter, tol, step=None):
+    """Minimise the LMCA-R objective from `L0` by FISTA with backtracking.
+
+    Parameters
+    ----------
+    X : ndarray of shape (N, D)
+        Inputs, in the sample order `problem` was built with.
+    problem : TripletProblem
+        Target neighbours and class structure of (X, y).
+    L0 : ndarray of shape (d, D)
+        Starting point.
+    c, lam : float
+        Push weight and group-penalty weight.
+    max_iter : int
+        Maximum number of proximal-gradient iterations.
+    tol : float
+        Stop when the relative decrease of the objective in one iteration is
+        below `tol`.
+    step : float, optional
+        First step size to try (e.g. the last one of a previous fit on the same
+        data); defaults to :func:`initial_step`.
+
+    Returns
+    -------
+    SolverResult
+    """
+    if step is None:
+        step = initial_step(X, problem, c)
+    L = np.array(L0, dtype=float, copy=True)
+    Z = X @ L.T
+    f, gz = problem.value_and_gz(Z, c)
+    grad = 2.0 * gz.T @ X
+    objective = f + lam * penalty(L)
+    L_prev, Z_prev = L, Z
+    momentum_t = 1.0
+    converged = False
+    n_iter = 0
+    while n_iter < max_iter:
+        n_iter += 1
+        next_t = 0.5 * (1.0 + np.sqrt(1.0 + 4.0 * momentum_t**2))
+        beta = (momentum_t - 1.0) / next_t
+        if beta > 0.0:
+            Y = L + beta * (L - L_prev)
+            ZY = Z + beta * (Z - Z_prev)  # X Y^T by linearity
+            fY, gzY = problem.value_and_gz(ZY, c)
+            gradY = 2.0 * gzY.T @ X
+        else:
+            if grad is None:
+                f, gz = problem.value_and_gz(Z, c)
+                grad = 2.0 * gz.T @ X
+            Y, fY, gradY = L, f, grad
+        for _ in range(_MAX_BACKTRACKS):
+            L_new = group_soft_threshold(Y - step * gradY, step * lam)
+            Z_new = X @ L_new.T
+            delta = L_new - Y
+            f_new = problem.value(Z_new, c)
+            bound = fY + float(np.vdot(gradY, delta)) + float(np.vdot(delta, delta)) / (2.0 * step)
+            if f_new <= bound + 1e-12 * abs(fY):
+                break
+            step *= _STEP_SHRINK
+        objective_new = f_new + lam * penalty(L_new)
+        if objective_new > objective and beta > 0.0:
+            # Momentum overshot: restart from L without it (the same iteration again).
+            momentum_t = 1.0
+            L_prev, Z_prev = L, Z
+            continue
+        decrease = objective - objective_new
+        L_prev, Z_prev = L, Z
+        L, Z, f = L_new, Z_new, f_new
+        grad = None  # computed only if the next iteration has no momentum
+        objective = objective_new
+        momentum_t = next_t
+        step *= _STEP_GROW
+        if decrease <= tol * max(abs(objective), 1e-300):
+            converged = True
+            break
+    return SolverResult(L, float(objective), n_iter, step, converged)
+
+
+def pca_components(X, n_components, random_state):
+    """Leading principal directions of X (rows, orthonormal), by subspace iteration.
+
+    Randomised range finding with a few power iterations (Halko et al. 2011): the
+    start only needs the dominant directions roughly, and a full SVD of an
+    N x D matrix costs more than the whole fit.
+    """
+    Xc = X - X.mean(axis=0)
+    n_samples, n_features = Xc.shape
+    rank = min(n_components + 6, n_samples, n_features)
+    basis = Xc @ random_state.standard_normal((n_features, rank))
+    for _ in range(4):
+        basis, _ = np.linalg.qr(basis)
+        basis, _ = np.linalg.qr(Xc @ (Xc.T @ basis))
+    _, _, vt = np.linalg.svd(basis.T @ Xc, full_matrices=False)
+    components = vt[:n_components]
+    if components.shape[0] < n_components:
+        extra = random_state.standard_normal((n_components - components.shape[0], n_features))
+        components = np.vstack([components, extra / np.linalg.norm(extra, axis=1, keepdims=True)])
+    return components
+
+
+def scale_to_objective(X, problem, direction, *, c, lam):
+    """Scale `direction` (d x D) by the factor, from a log grid, that minimises E.
+
+    Distances scale with the square of the factor, so the objective along the
+    ray is cheap to scan; the margin of 1 in the objective fixes the natural
+    scale, which PCA does not know.
+    """
+    Z = X @ direction.T
+    target = Z[:, None, :] - Z[problem.targets]
+    typical = float(np.median(np.einsum("imd,imd->im", target, target)))
+    if typical <= 0.0:
+        typical = float(np.mean(column_norms(direction) ** 2)) or 1.0
+    pen = penalty(direction)
+    best_scale, best_value = 1.0, np.inf
+    for sq_scale in np.logspace(-3.0, 1.0, 17) / typical:
+        scale = np.sqrt(sq_scale)
+        value = problem.value(scale * Z, c) + lam * scale * pen
+        if value < best_value:
+            best_scale, best_value = scale, value
+    return best_scale * direction
+
+
+_BLAS_CONTROLLER = None
+
+
+def single_blas_thread():
+    """Context manager limiting BLAS to one thread (a fit is too small to share).
+
+    The controller is built once: inspecting the loaded libraries costs more than
+    a warm-started fit.
+    """
+    global _BLAS_CONTROLLER
+    if _BLAS_CONTROLLER is None:
+        from threadpoolctl import ThreadpoolController
+
+        _BLAS_CONTROLLER = ThreadpoolController()
+    return _BLAS_CONTROLLER.limit(limits=1, user_api="blas")
