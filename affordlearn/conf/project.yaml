@@ -1,0 +1,14 @@
+# affordlearn project: per-point importance maps on the objects (the paper's Fig. 5).
+defaults:
+  - base
+  - _self_
+  - override hydra/job_logging: none
+  - override hydra/hydra_logging: none
+
+project:
+  objects_per_affordance: 4   # positive objects rendered per affordance (one capture each, the one with most points)
+  splat_radius: null          # pixels; null: from the spacing of the projected points
+  brightness: 0.45            # of the dimmed colour image under the splats
+  margin: 0.25                # crop margin around the object, relative to its size
+  formats: [png]              # formats of the per-affordance panel figures
+  dpi: 120
