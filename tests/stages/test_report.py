@@ -1,0 +1,74 @@
+"""`affordlearn report` over the fake pipeline plus real select/associate/project artifacts."""
+
+from __future__ import annotations
+
+import base64
+import re
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))
+import _analysis_fakes as fakes  # noqa: E402
+
+from affordlearn.errors import AffordlearnError  # noqa: E402
+from affordlearn.stages import associate, project, report, select  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def pipeline(tmp_path_factory):
+    pipe = fakes.make_pipeline(tmp_path_factory.mktemp("report"))
+    outputs = pipe["outputs"]
+    pipe["select"] = select.run(fakes.compose("select", outputs, ["select.formats=[png]"]))
+    pipe["associate"] = associate.run(fakes.compose("associate", outputs))
+    pipe["project"] = project.run(fakes.compose("project", outputs, ["project.objects_per_affordance=3"]))
+    return pipe
+
+
+@pytest.fixture(scope="module")
+def artifact(pipeline):
+    return report.run(fakes.compose("report", pipeline["outputs"]))
+
+
+def test_prints_the_report_path_last(pipeline, capsys):
+    art = report.run(fakes.compose("report", pipeline["outputs"]))
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert lines[-1] == str(art.path / "report.html")
+
+
+def test_markdown_has_every_table_and_figure(pipeline, artifact):
+    md = artifact.file("report.md").read_text()
+    assert "Table 1" in md and "| Rolling (3,7) |" in md
+    assert "| **Rolling** | Tool (" in md  # Table 2
+    images = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", md)
+    expected = 1 + len(fakes.TRAINED) + 1 + len(fakes.TRAINED)  # overview, barplots, heatmap, projections
+    assert len(images) == expected
+    for rel in images:
+        assert (artifact.path / rel).stat().st_size > 500
+
+
+def test_html_is_self_contained(artifact):
+    page = artifact.file("report.html").read_text()
+    assert page.startswith("<!DOCTYPE html>")
+    assert "<b>0.70 (80.0)</b>" in page  # bold from Table 1's Markdown
+    sources = re.findall(r'<img [^>]*src="([^"]+)"', page)
+    assert len(sources) == 2 + 2 * len(fakes.TRAINED)
+    assert all(s.startswith("data:image/png;base64,") for s in sources)
+    assert base64.b64decode(sources[0].split(",", 1)[1])[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not re.search(r'(src|href)="(?!data:|#|https?:)', page)  # nothing refers to a local file
+
+
+def test_provenance_names_dataset_and_every_artifact(pipeline, artifact):
+    md = artifact.file("report.md").read_text()
+    assert str(pipeline["outputs"].parent / "dataset") in md
+    for stage in ("ingest", "segment", "features", "train", "evaluate", "select", "associate", "project"):
+        assert f"| {stage} | `{pipeline[stage].key}` |" in md
+    assert "one train artifact" in md
+    assert artifact.manifest["notes"]["provenance"]["consistent"] is True
+
+
+def test_missing_input_is_a_one_line_error(tmp_path):
+    pipe = fakes.make_pipeline(tmp_path)
+    with pytest.raises(AffordlearnError, match="no complete select artifact"):
+        report.run(fakes.compose("report", pipe["outputs"]))
