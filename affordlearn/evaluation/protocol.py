@@ -90,23 +90,16 @@ def train_lmca_split(
 
 
 def cv_score_grid(cv_results: Mapping[str, Any], cs: list[float], lams: list[float]) -> np.ndarray:
-    """Mean CV F1 as a (len(cs), len(lams)) grid from ``cv_results_`` (NaN where absent)."""
+    """Mean CV F1 as a (len(cs), len(lams)) grid from LMCACV's ``cv_results_`` (c, lam, mean_f1)."""
     grid = np.full((len(cs), len(lams)), np.nan)
-    params_c = np.asarray(cv_results_column(cv_results, ("param_c", "c")), dtype=float)
-    params_lam = np.asarray(cv_results_column(cv_results, ("param_lam", "lam")), dtype=float)
-    scores = np.asarray(cv_results_column(cv_results, ("mean_test_score", "mean_f1", "mean_score")), dtype=float)
+    params_c = np.asarray(cv_results["c"], dtype=float)
+    params_lam = np.asarray(cv_results["lam"], dtype=float)
+    scores = np.asarray(cv_results["mean_f1"], dtype=float)
     for c, lam, score in zip(params_c, params_lam, scores):
         i = int(np.argmin(np.abs(np.asarray(cs) - c)))
         j = int(np.argmin(np.abs(np.asarray(lams) - lam)))
         grid[i, j] = score
     return grid
-
-
-def cv_results_column(cv_results: Mapping[str, Any], names: tuple[str, ...]) -> Any:
-    for name in names:
-        if name in cv_results:
-            return cv_results[name]
-    raise KeyError(f"cv_results_ has none of {names}; it has {sorted(cv_results)}")
 
 
 def lmca_fixed_params(
@@ -119,16 +112,24 @@ def lmca_fixed_params(
     n_components: int,
     seed: int,
 ) -> dict[str, float]:
-    """Fit LMCA-R with given c, lambda and projection dimension on the training split; test scores."""
-    from affordlearn.learn import LMCAClassifier
+    """Refit LMCA-R with a split's chosen c and lambda at another projection dimension; test scores.
+
+    The fit follows :class:`~affordlearn.learn.LMCACV`'s refit exactly: the warm-started path over
+    the grid's lambdas up to the chosen one, then the classifier started from its end. At the
+    trained dimension it therefore reproduces the train stage's map.
+    """
+    from affordlearn.learn import LMCAClassifier, lmca_path
 
     train_mask = np.asarray(train_mask, dtype=bool)
     Xs_train, Xs_test, _ = standardise_split(X, train_mask)
     y = np.asarray(y, dtype=bool)
+    y_train = y[train_mask].astype(int)
     kwargs = _lmca_kwargs(model)
     kwargs["n_components"] = int(n_components)
-    clf = LMCAClassifier(c=float(c), lam=float(lam), random_state=int(seed), **kwargs)
-    clf.fit(Xs_train, y[train_mask].astype(int))
+    path_lams = sorted(float(v) for v in model["lams"] if float(v) <= float(lam)) or [float(lam)]
+    start = lmca_path(Xs_train, y_train, lams=path_lams, c=float(c), **kwargs)[-1]
+    clf = LMCAClassifier(c=float(c), lam=float(lam), init=start, random_state=int(seed), **kwargs)
+    clf.fit(Xs_train, y_train)
     y_pred = np.asarray(clf.predict(Xs_test)).astype(bool)
     scores = binary_scores(y[~train_mask], y_pred)
     scores["frac_nonzero"] = frac_nonzero_columns(clf.components_)

@@ -156,18 +156,30 @@ def trainability(
     y: np.ndarray,
     train_mask: np.ndarray,
     n_neighbors: int,
-    groups: np.ndarray | None = None,
+    fold: np.ndarray | None = None,
 ) -> str:
     """"ok", or why a training split cannot train a k-NN metric.
 
     Each class needs k + 1 members in the training split (every sample needs k same-class target
-    neighbours besides itself). With groups, each class also needs at least two groups overall
-    (otherwise one side of the split never sees it).
+    neighbours besides itself), and, when ``fold`` (CV fold id per sample) is given, in the
+    training part of every CV fold too, since LMCA-R is fitted there to choose c and lambda.
+    The reason names the class's count in the training split: "not trainable: 4 positives".
     """
+    y = np.asarray(y).astype(bool)
+    train_mask = np.asarray(train_mask, dtype=bool)
     n_pos, n_neg = class_counts(y, train_mask)
-    if n_pos < n_neighbors + 1:
+    need = n_neighbors + 1
+    fewest_pos, fewest_neg = n_pos, n_neg
+    if fold is not None:
+        fold_train = np.asarray(fold)[train_mask]
+        y_train = y[train_mask]
+        for f in np.unique(fold_train):
+            keep = fold_train != f
+            fewest_pos = min(fewest_pos, int(y_train[keep].sum()))
+            fewest_neg = min(fewest_neg, int((~y_train[keep]).sum()))
+    if fewest_pos < need:
         return f"not trainable: {n_pos} positives"
-    if n_neg < n_neighbors + 1:
+    if fewest_neg < need:
         return f"not trainable: {n_neg} negatives"
     return "ok"
 

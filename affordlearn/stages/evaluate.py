@@ -48,9 +48,16 @@ def load_cnn(features: artifacts.Artifact, captures: np.ndarray) -> np.ndarray |
 
 
 def load_models(train: artifacts.Artifact, affordances: list[str]) -> dict[str, dict[str, np.ndarray]]:
+    """Splits, folds, seeds and chosen parameters of every affordance that has a model file."""
     models = {}
     for affordance in affordances:
-        with np.load(train.file(f"models/{affordance}.npz"), allow_pickle=False) as npz:
+        path = train.path / "models" / f"{affordance}.npz"
+        if not path.is_file():
+            continue
+        with np.load(path, allow_pickle=False) as npz:
+            missing = {"train", "fold", "seeds", "status", "c", "lam", "y"} - set(npz.files)
+            if missing:
+                raise AffordlearnError(f"{path}: missing arrays {sorted(missing)}")
             models[affordance] = {k: npz[k] for k in ("train", "fold", "seeds", "status", "c", "lam", "y")}
     return models
 
@@ -105,11 +112,15 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
 
         jobs, counts, affordance_status = [], {}, {}
         for affordance in affordances:
-            m = models[affordance]
             y = binary_labels(labels, affordance, labels_path)
+            counts[affordance] = (int(y.sum()), int((~y).sum()))
+            if affordance not in models:
+                statuses = lmca_rows.loc[lmca_rows["affordance"] == affordance, "status"]
+                affordance_status[affordance] = str(statuses.iloc[0]) if len(statuses) else "not trained"
+                continue
+            m = models[affordance]
             if not np.array_equal(y, m["y"].astype(bool)):
                 raise AffordlearnError(f"{labels_path}: labels of '{affordance}' differ from those it was trained on")
-            counts[affordance] = (int(y.sum()), int((~y).sum()))
             status = [str(s) for s in m["status"]]
             ok_splits = [s for s, st in enumerate(status) if st == "ok"]
             affordance_status[affordance] = "ok" if ok_splits else status[0]

@@ -177,7 +177,7 @@ def plan_affordance(
             y[mask], int(split_cfg["cv_folds"]), np.random.default_rng(seeds[s]),
             None if groups is None else groups[mask],
         )
-        status.append(group_problem or trainability(y, mask, n_neighbors))
+        status.append(group_problem or trainability(y, mask, n_neighbors, folds[s]))
     return {"train": train, "fold": folds, "seeds": seeds, "status": status}
 
 
@@ -231,7 +231,8 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
             plan = plans[affordance]
             y = plan["y"]
             arrays = {
-                "L": np.zeros((S, d, D)), "c": np.full(S, np.nan), "lam": np.full(S, np.nan),
+                # NaN marks a split that did not train (downstream stages drop non-finite maps).
+                "L": np.full((S, d, D), np.nan), "c": np.full(S, np.nan), "lam": np.full(S, np.nan),
                 "cv_f1": np.full(S, np.nan), "cv_scores": np.full((S, cs.size, lams.size), np.nan),
                 "scaler_mean": np.zeros((S, D)), "scaler_scale": np.ones((S, D)),
             }
@@ -258,6 +259,8 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
                         for i, p in zip(test_idx, res["y_pred"])
                     ]
                 result_rows.append(row)
+            if not any(st == "ok" for st in plan["status"]):
+                continue  # no model file: the affordance was not trainable (results.csv says why)
             np.savez_compressed(
                 out.dir / "models" / f"{affordance}.npz",
                 **arrays, cs=cs, lams=lams, train=plan["train"], fold=plan["fold"],

@@ -106,6 +106,16 @@ def test_trainability_needs_k_plus_one_of_each_class():
     assert trainability(_labels(20, 2), np.ones(22, bool), 3) == "not trainable: 2 negatives"
 
 
+def test_trainability_checks_every_cv_fold():
+    # 4 positives train a 3-NN metric, but 5-fold CV leaves one fold with 3 of them
+    y = _labels(4, 40)
+    fold = stratified_folds(y, 5, np.random.default_rng(0))
+    assert trainability(y, np.ones(44, bool), 3) == "ok"
+    assert trainability(y, np.ones(44, bool), 3, fold) == "not trainable: 4 positives"
+    y5 = _labels(5, 40)
+    assert trainability(y5, np.ones(45, bool), 3, stratified_folds(y5, 5, np.random.default_rng(0))) == "ok"
+
+
 def test_counts():
     y = _labels(4, 6)
     assert class_counts(y) == (4, 6)
