@@ -9,6 +9,7 @@ towards a scaled identity (Oracle Approximating Shrinkage by default; Ledoit-Wol
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from scipy.linalg import cho_factor, cho_solve, LinAlgError
@@ -78,11 +79,16 @@ class Gaussian:
     def dim(self) -> int:
         return self.mean.size
 
-    def cholesky(self) -> tuple[np.ndarray, bool]:
+    @cached_property
+    def _factor(self) -> tuple[np.ndarray, bool]:
         try:
             return cho_factor(self.cov, lower=True)
         except LinAlgError as err:
             raise ValueError("covariance is not positive definite") from err
+
+    def cholesky(self) -> tuple[np.ndarray, bool]:
+        """Lower Cholesky factor of the covariance (computed once), as ``cho_factor`` returns it."""
+        return self._factor
 
     def logdet(self) -> float:
         factor, _ = self.cholesky()

@@ -7,6 +7,7 @@ are byte-identical) is the stage's business.
 from __future__ import annotations
 
 import numpy as np
+from matplotlib import patheffects
 from matplotlib.cm import ScalarMappable
 from matplotlib.colors import LinearSegmentedColormap, LogNorm
 from matplotlib.figure import Figure
@@ -44,7 +45,10 @@ def selection_barplot(affordance: str, group_names: list[str], sums: np.ndarray,
     kls = np.asarray(kls, dtype=float)
     x = np.arange(len(group_names))
     width = 0.4
-    fig = Figure(figsize=(10, 4.4), dpi=100, layout="constrained")
+    # Fixed margins instead of a layout engine: one barplot per affordance, and constrained
+    # layout would nearly double the time to draw each.
+    fig = Figure(figsize=(10, 4.6), dpi=100)
+    fig.subplots_adjust(left=0.07, right=0.92, top=0.91, bottom=0.27)
     ax = fig.add_subplot()
     bars_sum = ax.bar(x - width / 2, sums, width, color=SUM_COLOUR, label="share of $\\|L\\|_1$ (left)")
     ax.set_ylabel("sum of normalised magnitudes")
@@ -103,7 +107,8 @@ def kl_heatmap(names: list[str], matrix: np.ndarray, k_nearest: int = 3) -> Figu
     for a in range(n):
         row = [(matrix[a, b], b) for b in range(n) if b != a]
         for rank, (_, b) in enumerate(sorted(row)[:k_nearest]):
-            ax.text(b, a, str(rank + 1), ha="center", va="center", fontsize=7, color="white" if rank == 0 else "black", fontweight="bold")
+            ax.text(b, a, str(rank + 1), ha="center", va="center", fontsize=7, color="black", fontweight="bold",
+                    path_effects=[patheffects.withStroke(linewidth=2, foreground="white")])
     labels = [display_name(x) for x in names]
     ax.set_xticks(np.arange(n), labels, rotation=60, ha="right", fontsize=8)
     ax.set_yticks(np.arange(n), labels, fontsize=8)
