@@ -124,6 +124,23 @@ def read_labels(features: artifacts.Artifact):
     return labels, affordances
 
 
+def train_affordances(train: artifacts.Artifact, fallback: list[str]) -> list[str]:
+    """The affordances train was asked to learn, in its order (``splits.npz['affordances']``).
+
+    Falls back to ``fallback`` (the label columns of the features artifact) for a train
+    artifact that does not record them.
+    """
+    path = train.path / "splits.npz"
+    if path.is_file():
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                if "affordances" in data:
+                    return [str(a) for a in np.asarray(data["affordances"]).astype(str)]
+        except (ValueError, OSError) as err:
+            raise AffordlearnError(f"{path}: cannot read ({err})") from err
+    return list(fallback)
+
+
 def load_transforms(train: artifacts.Artifact, affordance: str, n_columns: int) -> np.ndarray | None:
     """The 25 x d x D transforms of one affordance, or None when it has no model file.
 
@@ -155,7 +172,7 @@ def trained_affordances(train: artifacts.Artifact, affordances: list[str], n_col
     manifest note ``not_trained`` rather than counted as errors of this stage.
     """
     result, not_trained = {}, []
-    for affordance in affordances:
+    for affordance in train_affordances(train, affordances):
         transforms = load_transforms(train, affordance, n_columns)
         if transforms is None:
             not_trained.append(affordance)

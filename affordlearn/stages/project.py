@@ -138,6 +138,9 @@ def run(cfg) -> artifacts.Artifact:
             if not any(w.sum() > 0 for w in group_weights.values()):
                 out.skip(affordance, "the transforms dropped every point-based feature: nothing to project")
                 continue
+            if affordance not in labels.columns:
+                out.skip(affordance, f"{features.path / 'labels.csv'}: no label column, cannot pick positive objects")
+                continue
             rng = np.random.default_rng([int(cfg.seed), index])
             chosen = choose_captures(labels, affordance, int(settings.objects_per_affordance), rng, codes.n_points)
             panel_images, captions = [], []

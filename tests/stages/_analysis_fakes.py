@@ -172,6 +172,9 @@ def make_pipeline(root: Path, seed: int = 0) -> dict[str, artifacts.Artifact]:
             rows += [{"affordance": affordance, "split": s, "status": "ok", "f1": 0.7, "accuracy": 0.8} for s in range(N_SPLITS)]
         rows.append({"affordance": "spraying", "split": -1, "status": "too few positives", "f1": np.nan, "accuracy": np.nan})
         pd.DataFrame(rows).to_csv(out.dir / "results.csv", index=False)
+        # train's own affordance order (here reversed against labels.csv): analysis stages follow it
+        np.savez(out.dir / "splits.npz", train=np.ones((len(AFFORDANCES), N_SPLITS, len(caps)), bool),
+                 captures=np.array([c for c, _ in caps]), affordances=np.array(AFFORDANCES[::-1]))
 
     train = artifacts.produce(cfg, "train", config={"fake": 1}, inputs={"features": features}, build=build_train)
 

@@ -28,7 +28,7 @@ def artifact(pipeline):
 
 def test_kl_matrix_is_asymmetric_with_zero_diagonal(artifact):
     kl = pd.read_csv(artifact.file("kl.csv"), index_col="affordance")
-    assert list(kl.index) == list(kl.columns) == fakes.TRAINED
+    assert list(kl.index) == list(kl.columns) == fakes.TRAINED[::-1]
     matrix = kl.to_numpy()
     np.testing.assert_array_equal(np.diag(matrix), 0.0)
     off = ~np.eye(len(matrix), dtype=bool)

@@ -29,7 +29,7 @@ def artifact(pipeline):
 def test_weights_and_group_sums_add_to_one(artifact):
     weights = pd.read_csv(artifact.file("weights.csv"), index_col="affordance")
     sums = pd.read_csv(artifact.file("group_weights.csv"), index_col="affordance")
-    assert list(weights.index) == fakes.TRAINED  # spraying has no model
+    assert list(weights.index) == fakes.TRAINED[::-1]  # train's order; spraying has no model
     np.testing.assert_allclose(weights.sum(axis=1), 1.0, atol=1e-9)
     np.testing.assert_allclose(sums.sum(axis=1), 1.0, atol=1e-9)
     assert list(weights.columns) == fakes.column_names()
