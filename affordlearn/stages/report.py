@@ -188,7 +188,7 @@ def run(cfg) -> artifacts.Artifact:
 
     art = artifacts.produce(cfg, "report", config={"report": cfg.report}, inputs=inputs, build=build)
     log.info("report (Markdown): %s", art.path / "report.md")
-    print(art.path / "report.html", flush=True)  # the last line: where the report is
+    print((art.path / "report.html").resolve(), flush=True)  # the last line: where the report is
     return art
 
 

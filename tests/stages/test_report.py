@@ -34,7 +34,7 @@ def artifact(pipeline):
 def test_prints_the_report_path_last(pipeline, capsys):
     art = report.run(fakes.compose("report", pipeline["outputs"]))
     lines = capsys.readouterr().out.strip().splitlines()
-    assert lines[-1] == str(art.path / "report.html")
+    assert lines[-1] == str((art.path / "report.html").resolve())
 
 
 def test_markdown_has_every_table_and_figure(pipeline, artifact):
@@ -72,3 +72,16 @@ def test_missing_input_is_a_one_line_error(tmp_path):
     pipe = fakes.make_pipeline(tmp_path)
     with pytest.raises(AffordlearnError, match="no complete select artifact"):
         report.run(fakes.compose("report", pipe["outputs"]))
+
+
+@pytest.mark.slow
+def test_cli_with_no_arguments_prints_the_path_last(pipeline, artifact):
+    import subprocess
+
+    root = pipeline["outputs"].parent
+    done = subprocess.run([sys.executable, "-m", "affordlearn", "report"], cwd=root, capture_output=True, text=True,
+                          timeout=120, env={**__import__("os").environ, "OMP_NUM_THREADS": "1"})
+    assert done.returncode == 0, done.stderr
+    last = done.stdout.strip().splitlines()[-1]
+    assert last == str((artifact.path / "report.html").resolve())
+    assert "reusing complete artifact" in done.stderr
