@@ -718,31 +718,31 @@ _TYPES = [
     ObjectType("Tub", "storage_box", _tub, {"length": (0.12, 0.2), "width": (0.08, 0.14), "height": (0.05, 0.1)},
                {"plastic": 1}, "containing lifting_top opening stacking shaking"),
     ObjectType("Tube", "tube", _tube, {"length": (0.12, 0.19), "radius": (0.014, 0.022)},
-               {"plastic": 1}, "containing opening squeezing squeezing_out",
+               {"plastic": 1}, "containing opening shaking squeezing squeezing_out",
                when={"flip_cap": "lifting_top"}, flags={"flip_cap": 0.5}),
     ObjectType("SqueezeBottle", "squeeze_bottle", _squeeze_bottle, {"radius": (0.028, 0.04), "height": (0.16, 0.22)},
                {"plastic": 1}, "containing opening pouring shaking squeezing squeezing_out lifting_top",
                flags={"label": 0.6}, poses={"upright": 0.7, "side": 0.3}),
     ObjectType("SprayBottle", "spray_bottle", _spray_bottle, {"radius": (0.03, 0.04), "height": (0.16, 0.22)},
-               {"plastic": 1}, "containing spraying squeezing shaking",
+               {"plastic": 1}, "containing opening spraying squeezing shaking",
                flags={"label": 0.6}, poses={"upright": 0.75, "side": 0.25}),
     ObjectType("SprayCan", "spray_can", _spray_can, {"radius": (0.025, 0.033), "height": (0.14, 0.2)},
                {"metal": 1}, "containing spraying shaking rolling pounding",
                when={"cap": "lifting_top"}, flags={"cap": 0.7}, poses={"upright": 0.7, "side": 0.3}),
     ObjectType("Shaker", "salt_shaker", _shaker, {"radius": (0.018, 0.026), "height": (0.07, 0.1)},
-               {"glass": 2, "plastic": 1}, "containing shaking pouring lifting_top rolling"),
+               {"glass": 2, "plastic": 1}, "containing opening shaking pouring lifting_top rolling"),
     ObjectType("Kettle", "kettle", _kettle, {"radius": (0.065, 0.085), "height": (0.12, 0.17)},
-               {"metal": 2, "plastic": 1}, "containing pouring lifting_top handle_grasping"),
+               {"metal": 2, "plastic": 1}, "containing opening pouring shaking lifting_top handle_grasping"),
     ObjectType("Teapot", "teapot", _teapot, {"radius": (0.055, 0.075), "height": (0.09, 0.13)},
-               {"porcelain": 1}, "containing pouring lifting_top loop_grasping"),
+               {"porcelain": 1}, "containing opening pouring lifting_top loop_grasping"),
     ObjectType("Pot", "pot", _pot, {"radius": (0.07, 0.1), "height": (0.08, 0.13)},
                {"metal": 1}, "pouring putting loop_grasping",
-               when={"lid": "lifting_top containing", "!lid": "stacking"}, flags={"lid": 0.6},
+               when={"lid": "lifting_top containing opening shaking", "!lid": "stacking"}, flags={"lid": 0.6},
                second={"metal": 1}),
     ObjectType("Saucepan", "saucepan", _saucepan, {"radius": (0.06, 0.085), "height": (0.06, 0.09),
                                                    "handle": (0.12, 0.18)},
                {"metal": 1}, "pouring putting handle_grasping hanging",
-               when={"lid": "lifting_top"}, flags={"lid": 0.5}, second={"plastic": 2, "wood": 1}),
+               when={"lid": "lifting_top opening"}, flags={"lid": 0.5}, second={"plastic": 2, "wood": 1}),
     ObjectType("Pan", "frying_pan", _pan, {"radius": (0.09, 0.13), "height": (0.03, 0.05), "handle": (0.14, 0.2)},
                {"metal": 1}, "eating_from handle_grasping hanging pounding", second={"plastic": 2, "wood": 1}),
     ObjectType("Hammer", "hammer", _hammer, {"length": (0.22, 0.32), "grip": (0.011, 0.016), "head": (0.022, 0.03),
@@ -761,7 +761,7 @@ _TYPES = [
                {"metal": 1, "plastic": 1}, "handle_grasping hanging pouring stirring tool"),
     ObjectType("Spatula", "turner", _spatula, {"handle": (0.18, 0.24), "head_len": (0.07, 0.1), "head_w": (0.05, 0.08)},
                {"plastic": 2, "metal": 1, "wood": 1}, "handle_grasping scraping tool",
-               when={"hole": "hanging"}, flags={"hole": 0.5}, second={"plastic": 1, "wood": 1}),
+               when={"hole": "hanging", "wood": "stirring"}, flags={"hole": 0.5}, second={"plastic": 1, "wood": 1}),
     ObjectType("Scraper", "putty_knife", _scraper, {"handle": (0.1, 0.13), "blade_len": (0.06, 0.09),
                                                     "blade_w": (0.04, 0.08)},
                {"metal": 1}, "handle_grasping scraping tool", when={"hole": "hanging"}, flags={"hole": 0.5},
@@ -806,12 +806,17 @@ def _jitter(colour, rng: np.random.Generator) -> tuple:
     return tuple(float(x) for x in np.clip(c, 0.02, 1.0))
 
 
-def sample_instance(type_name: str, rng: np.random.Generator) -> Instance:
-    """Draw one object of a type: shape parameters, flags, materials, colours."""
+def sample_instance(type_name: str, rng: np.random.Generator, material: str | None = None) -> Instance:
+    """Draw one object of a type: shape parameters, flags, materials, colours.
+
+    ``material`` forces the main material (it must be one the type allows).
+    """
     t = CATALOGUE[type_name]
     params = {k: float(rng.uniform(lo, hi)) for k, (lo, hi) in t.params.items()}
     flags = {k: bool(rng.random() < p) for k, p in t.flags.items()}
-    material = _pick(t.materials, rng)
+    material = _pick(t.materials, rng) if material is None else material
+    if material not in t.materials:
+        raise ValueError(f"{type_name} is never made of {material}")
     second = _pick(t.second, rng)
     pal = MATERIAL_TABLE[material].palette
     colour = _jitter(pal[int(rng.integers(len(pal)))], rng)

@@ -478,3 +478,47 @@ def render_instance(instance: Instance, view: View, intr: Intrinsics, kinect: Ki
                     **kwargs) -> dict:
     """Build the instance's parts and render them (convenience for workers and tests)."""
     return render(build_parts(instance), view, intr, kinect, **kwargs)
+
+
+def crop_view(instance: Instance, parts: list[Part], material: str, rng: np.random.Generator,
+              distance_m: tuple = (0.22, 0.4), ranges: ViewRanges = ViewRanges()) -> View | None:
+    """A close-up view aimed at a random surface point of the instance's ``material`` parts.
+
+    The point is drawn area-weighted over those parts' triangles, the camera placed along the
+    surface normal (tilted towards the sky so it stays above the table). None when the
+    instance has no part of that material.
+    """
+    view = sample_view(instance, rng, ranges)
+    rot = np.asarray(view.object_rotation)
+    trans = np.asarray(view.object_translation)
+    tris, normals, areas = [], [], []
+    for p in parts:
+        if p.material != material:
+            continue
+        v = p.mesh.vertices[p.mesh.triangles] @ rot.T + trans
+        cross = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
+        tris.append(v.mean(axis=1))
+        normals.append(cross)
+        areas.append(np.linalg.norm(cross, axis=1))
+    if not tris:
+        return None
+    centres, normals, areas = np.vstack(tris), np.vstack(normals), np.concatenate(areas)
+    k = int(rng.choice(len(areas), p=areas / areas.sum()))
+    point = centres[k]
+    n = normals[k] / max(np.linalg.norm(normals[k]), 1e-12)
+    # Outward: away from the object's axis (normals of procedural meshes may point inwards).
+    if np.dot(n, point - np.array([0, 0, point[2] * 0.5])) < 0:
+        n = -n
+    direction = n + np.array([0, 0, 0.6]) + rng.normal(0, 0.2, 3)
+    direction[2] = abs(direction[2]) + 0.2
+    direction /= np.linalg.norm(direction)
+    cam = point + direction * rng.uniform(*distance_m)
+    from dataclasses import replace
+
+    return replace(view, camera_position=cam.tolist(), camera_rotation=look_at(cam, point).tolist())
+
+
+def render_crop(parts: list[Part], view: View, size_px: int, focal_px: float) -> dict:
+    """Colour-only render of a ``size_px`` square window around the optical axis."""
+    intr = Intrinsics(size_px, size_px, focal_px, focal_px, size_px / 2 - 0.5, size_px / 2 - 0.5)
+    return render(parts, view, intr, kinect=None)

@@ -1,0 +1,52 @@
+# @package synth
+# The default synthetic dataset: ~100 procedural household objects on a table, 2-3 Kinect-v1
+# views each. Per-affordance positive counts follow the paper's Table 1 (scaled to n_captures).
+n_objects: 100
+n_captures: 266              # 2-3 views per object
+rgb_format: jpg              # jpg | png (colour images; depth is always 16-bit PNG)
+jpeg_quality: 92
+plan:                        # choosing objects so label counts match the targets (seeded)
+  pool_per_type: 16          # candidate instances drawn per object type
+  iterations: 20000          # local-search steps
+intrinsics:                  # Kinect v1 (colour and depth share them; depth is shifted, see view)
+  width: 640
+  height: 480
+  fx: 570.3
+  fy: 570.3
+  cx: 319.5
+  cy: 239.5
+  depth_scale: 1000.0        # depth PNG units per metre (millimetres)
+  depth_max_m: 2.0           # readings beyond this are background for the pipeline
+kinect:                      # sensor model (Nguyen, Izadi and Lovell 2012; structured light)
+  baseline_m: 0.075
+  disparity_focal_px: 580.0
+  subpixel: 8                # disparity steps of 1/8 pixel
+  z_min_m: 0.4
+  z_max_m: 4.0
+  grazing_start_deg: 72.0
+  grazing_full_deg: 86.0
+  speckle_dropout: 0.0005
+  blob_scale_px: 9.0
+view:                        # how captures vary
+  distance_m: [0.55, 0.95]   # camera to object
+  elevation_deg: [35.0, 65.0]
+  roll_deg: 3.0
+  target_jitter_m: 0.02
+  light_elevation_deg: [30.0, 80.0]
+  light_intensity: [0.55, 0.95]
+  ambient: [0.2, 0.42]
+  misregistration_px: [4, 2] # depth image shifted against colour by (dx, dy) ...
+  misregistration_jitter_px: 1   # ... plus or minus this per capture
+colour:
+  blur_sigma: 0.7            # optics of the Kinect's colour camera
+  noise: 0.012               # sensor noise (fraction of full scale)
+materials:                   # material image folder for the material classifier
+  crops_per_class: 40
+  size_px: 96
+  distance_m: [0.22, 0.4]
+  min_coverage: 0.6          # fraction of the crop that must show the material
+  attempts: 6
+contact_sheet:
+  n: 12
+  columns: 3
+  tile_width: 320
