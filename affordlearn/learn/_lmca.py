@@ -23,10 +23,10 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 
 from affordlearn.learn._objective import TripletProblem, column_norms
 from affordlearn.learn._solver import (
-    minimize_lmca,
+    cold_start,
     pca_components,
-    scale_to_objective,
     single_blas_thread,
+    solve_path,
 )
 
 # PCA by subspace iteration needs a random start; PCA itself is deterministic, so
@@ -174,15 +174,10 @@ class _BaseLMCA(BaseEstimator):
         X_sorted, y_sorted = sort_by_class(X, y_index)
         with single_blas_thread():
             problem = TripletProblem(X_sorted, y_sorted, self.n_neighbors)
-            start = self._initial_components(X_sorted, problem, n_components)
-            result = minimize_lmca(
-                X_sorted,
-                problem,
-                start,
-                c=self.c,
-                lam=self.lam,
-                max_iter=self.max_iter,
-                tol=self.tol,
+            start, cold = self._initial_components(X_sorted, problem, n_components)
+            (result,) = solve_path(
+                X_sorted, problem, start, c=self.c, lams=[self.lam],
+                max_iter=self.max_iter, tol=self.tol, cold=cold,
             )
         self.components_ = result.components
         self.n_iter_ = result.n_iter
@@ -198,7 +193,7 @@ class _BaseLMCA(BaseEstimator):
                     f"warm_start: the previous components_ have shape {self.components_.shape}, "
                     f"but this fit needs ({n_components}, {n_features})"
                 )
-            return self.components_
+            return self.components_, False
         if isinstance(self.init, np.ndarray):
             init = np.asarray(self.init, dtype=float)
             if init.shape != (n_components, n_features):
@@ -208,7 +203,7 @@ class _BaseLMCA(BaseEstimator):
                 )
             if not np.isfinite(init).all():
                 raise ValueError("init contains NaN or infinity")
-            return init
+            return init, False
         if self.init == "pca":
             direction = pca_components(X, n_components, np.random.RandomState(_PCA_SEED))
         else:
@@ -216,7 +211,7 @@ class _BaseLMCA(BaseEstimator):
             direction = rng.standard_normal((n_components, n_features))
             direction /= np.linalg.norm(direction, axis=1, keepdims=True)
         # L = 0 is a stationary point of E, so start away from it, at the best scale.
-        return scale_to_objective(X, problem, direction, c=self.c, lam=self.lam)
+        return cold_start(X, problem, direction, c=self.c, lam=self.lam), True
 
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()

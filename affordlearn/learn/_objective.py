@@ -1,12 +1,23 @@
 """The LMCA-R objective (SPEC section 5; Hjelm et al. 2019, eq. 1) and its pieces.
 
 The smooth part of the objective only depends on the projected points Z = X L^T
-(N x d), so everything here works on N x N and N x d arrays; D x D matrices are
-never formed. Its gradient is 2 (G Z)^T X, where G is the Laplacian of the
-symmetrised N x N matrix A of pair coefficients (A_ij = d f / d ||L(x_i - x_j)||^2).
+(N x d); D x D matrices are never formed. Its gradient is 2 (G Z)^T X, where G is
+the Laplacian of the symmetrised N x N matrix S = A + A^T of pair coefficients
+(A_ij = d f / d ||L(x_i - x_j)||^2). G Z is accumulated pair by pair, so not even
+G is stored: row p of G Z is sum_q S_pq (z_p - z_q).
 """
 
 import numpy as np
+
+try:
+    from numba import njit
+except ImportError:  # pragma: no cover - same code, interpreted (slow but correct)
+
+    def njit(*args, **kwargs):
+        """Stand-in for numba.njit when numba is not installed."""
+        if args and callable(args[0]):
+            return args[0]
+        return lambda function: function
 
 
 def smooth_hinge(z):
@@ -114,19 +125,18 @@ class TripletProblem:
     """Fixed structure of the LMCA-R objective for one training set.
 
     Holds the target neighbours, the class weights ``w_i = N / N_class(i)`` and the
-    members of every class, so that the objective at any projection Z is a few array
-    operations per pair of classes instead of a triple loop. Only the distances the
-    objective uses are computed: target pairs (N x k) and, per pair of classes, the
-    cross-class block (which serves both directions: the impostors of class a are
-    points of class b and vice versa). When `y` is sorted the class members are
-    slices, which keeps every block a view.
+    class boundaries (samples must be sorted by class, so that the impostor
+    candidates of a point are contiguous ranges). The objective and the N x d
+    matrix ``G Z`` come from one compiled pass over the (point, impostor) pairs
+    (:func:`_objective_kernel`): a pair farther than every target neighbour's
+    margin is skipped after one distance, and near a solution most pairs are.
 
     Parameters
     ----------
     X : ndarray of shape (N, D)
-        Inputs (standardised).
+        Inputs (standardised), sorted by class.
     y : ndarray of shape (N,)
-        Integer class labels 0 .. n_classes - 1, each class with more than
+        Integer class labels, non-decreasing, each class with more than
         `n_neighbors` members.
     n_neighbors : int
         Number of target neighbours k.
@@ -134,112 +144,111 @@ class TripletProblem:
 
     def __init__(self, X, y, n_neighbors):
         y = np.asarray(y)
+        if np.any(np.diff(y) < 0):
+            raise ValueError("TripletProblem needs samples sorted by class")
         n_samples = y.shape[0]
         self.n_samples = n_samples
         self.n_neighbors = n_neighbors
-        self.targets = target_neighbors(X, y, n_neighbors)
-        counts = np.bincount(y)
-        self.weights = n_samples / counts[y]
-        self._pull_coef = np.repeat(self.weights[:, None], n_neighbors, axis=1)
-        self._members = []
-        self._class_weight = []
-        for label in np.flatnonzero(counts):
-            index = np.flatnonzero(y == label)
-            contiguous = index[-1] - index[0] + 1 == index.size
-            self._members.append(slice(index[0], index[-1] + 1) if contiguous else index)
-            self._class_weight.append(n_samples / index.size)
+        self.targets = np.ascontiguousarray(target_neighbors(X, y, n_neighbors), dtype=np.int64)
+        _, starts, counts = np.unique(y, return_index=True, return_counts=True)
+        self.weights = np.repeat(n_samples / counts, counts).astype(float)
+        self.class_bounds = np.append(starts, n_samples).astype(np.int64)
+        self.row_class = np.repeat(np.arange(counts.size), counts).astype(np.int64)
 
     def value(self, Z, c):
         """Smooth part of the objective (pull + c * push) at projection `Z` (N x d)."""
-        return self._evaluate(Z, c, want_grad=False)[0]
+        return _objective_kernel(
+            np.ascontiguousarray(Z, dtype=float), self.targets, self.weights,
+            self.class_bounds, self.row_class, float(c), False, _EMPTY_GZ,
+        )
 
     def value_and_gz(self, Z, c):
         """Smooth part of the objective and ``G @ Z`` (N x d).
 
         The gradient with respect to L is ``2 * (G @ Z).T @ X``.
         """
-        return self._evaluate(Z, c, want_grad=True)
-
-    def _evaluate(self, Z, c, want_grad):
-        n, k = self.targets.shape
-        target_diff = Z[:, None, :] - Z[self.targets]  # (N, k, d)
-        target_dist = np.einsum("imd,imd->im", target_diff, target_diff)
-        value = float(np.vdot(self._pull_coef, target_dist))
-        gz = np.zeros_like(Z) if want_grad else None
-        target_coef = self._pull_coef.copy() if want_grad else None
-        push = 0.0
-        if c != 0:
-            sq_norms = np.einsum("ij,ij->i", Z, Z)
-            n_classes = len(self._members)
-            for a in range(n_classes):
-                for b in range(a + 1, n_classes):
-                    push += self._cross_block(Z, sq_norms, target_dist, a, b, c, gz, target_coef)
-        value += c * push
-        if not want_grad:
-            return value, None
-        # Target pairs (i, T[i, m]) with coefficient a_im: gz_i += a (z_i - z_j), gz_j -= it.
-        weighted = target_coef[:, :, None] * target_diff
-        gz += weighted.sum(axis=1)
-        d = Z.shape[1]
-        scatter = (self.targets[:, :, None] * d + np.arange(d)).reshape(-1)
-        gz -= np.bincount(scatter, weights=weighted.reshape(-1), minlength=n * d).reshape(n, d)
+        Z = np.ascontiguousarray(Z, dtype=float)
+        gz = np.zeros_like(Z)
+        value = _objective_kernel(
+            Z, self.targets, self.weights, self.class_bounds, self.row_class, float(c), True, gz
+        )
         return value, gz
 
-    def _cross_block(self, Z, sq_norms, target_dist, a, b, c, gz, target_coef):
-        """Push term between classes a and b (both directions); accumulates gradient.
 
-        Only impostors inside the margin of at least one target neighbour
-        contribute, so the triples are built for those (row, impostor) pairs only;
-        after a few iterations most pairs are outside every margin.
-        """
-        rows_a, rows_b = self._members[a], self._members[b]
-        z_a, z_b = Z[rows_a], Z[rows_b]
-        cross = sq_norms[rows_a][:, None] + sq_norms[rows_b][None, :] - 2.0 * (z_a @ z_b.T)
-        want_grad = gz is not None
-        if want_grad:
-            cross_coef = np.zeros_like(cross)
-        push = 0.0
-        k = self.n_neighbors
-        for rows, weight, row_axis in (
-            (rows_a, self._class_weight[a], 0),
-            (rows_b, self._class_weight[b], 1),
-        ):
-            # threshold[i, m] = ||L(x_i - x_T[i,m])||^2 + 1; impostor l is active when
-            # its distance is below the largest threshold of its row.
-            threshold = target_dist[rows] + 1.0
-            widest = threshold.max(axis=1)
-            if row_axis == 0:
-                row, imp = np.nonzero(cross < widest[:, None])
-            else:
-                imp, row = np.nonzero(cross < widest[None, :])
-            if row.size == 0:
-                continue
-            margin = threshold[row] - cross[row, imp][:, None] if row_axis == 0 else (
-                threshold[row] - cross[imp, row][:, None])
-            slope = np.maximum(margin, 0.0)
-            np.minimum(slope, 1.0, out=slope)
-            # sum h = sum slope * (margin - slope / 2)
-            push += weight * (float(np.vdot(slope, margin)) - 0.5 * float(np.vdot(slope, slope)))
-            if want_grad:
-                scale = c * weight
-                n_rows = threshold.shape[0]
-                per_target = np.bincount(
-                    (row[:, None] * k + np.arange(k)).reshape(-1),
-                    weights=slope.reshape(-1),
-                    minlength=n_rows * k,
-                )
-                target_coef[rows] += scale * per_target.reshape(n_rows, k)
-                pair_coef = slope.sum(axis=1)
-                pair_coef *= -scale
-                if row_axis == 0:
-                    cross_coef[row, imp] += pair_coef
-                else:
-                    cross_coef[imp, row] += pair_coef
-        if want_grad:
-            # Pairs (i in a, l in b) with symmetrised coefficient C_il.
-            gz[rows_a] += cross_coef.sum(axis=1)[:, None] * z_a - cross_coef @ z_b
-            gz[rows_b] += cross_coef.sum(axis=0)[:, None] * z_b - cross_coef.T @ z_a
-        return push
+_EMPTY_GZ = np.zeros((0, 0))
+
+
+@njit(cache=True)
+def _objective_kernel(Z, targets, weights, class_bounds, row_class, c, want_grad, gz):
+    """Pull + c * push at Z; with `want_grad`, add ``G @ Z`` into `gz`.
+
+    Every pair term a_pq ||z_p - z_q||^2 of the smooth objective contributes
+    a_pq (z_p - z_q) to row p of G Z and the opposite to row q, where a_pq is
+    its coefficient: w_i (1 + c sum_l h') for target pairs and -c w_i sum_j h'
+    for impostor pairs (SPEC section 5). Each cross-class pair (i, l) is visited
+    once and serves both directions: l as impostor of i, and i as impostor of l.
+    """
+    n, d = Z.shape
+    k = targets.shape[1]
+    n_classes = class_bounds.shape[0] - 1
+    pull = 0.0
+    push = 0.0
+    # threshold[i, m] = ||z_i - z_T[i,m]||^2 + 1: impostor l violates it by
+    # threshold - ||z_i - z_l||^2 when that is positive.
+    threshold = np.empty((n, k))
+    widest = np.empty(n)
+    target_coef = np.empty((n, k))
+    for i in range(n):
+        widest[i] = -np.inf
+        for m in range(k):
+            j = targets[i, m]
+            dist = 0.0
+            for a in range(d):
+                diff = Z[i, a] - Z[j, a]
+                dist += diff * diff
+            pull += weights[i] * dist
+            threshold[i, m] = dist + 1.0
+            target_coef[i, m] = weights[i]
+            if threshold[i, m] > widest[i]:
+                widest[i] = threshold[i, m]
+    if c != 0.0:
+        for class_a in range(n_classes):
+            for class_b in range(class_a + 1, n_classes):
+                for i in range(class_bounds[class_a], class_bounds[class_a + 1]):
+                    for l in range(class_bounds[class_b], class_bounds[class_b + 1]):
+                        dist = 0.0
+                        for a in range(d):
+                            diff = Z[i, a] - Z[l, a]
+                            dist += diff * diff
+                        pair_coef = 0.0
+                        for row in (i, l):
+                            if dist >= widest[row]:
+                                continue  # outside every margin of row: h = h' = 0
+                            w = weights[row]
+                            slope_sum = 0.0
+                            for m in range(k):
+                                margin = threshold[row, m] - dist
+                                if margin > 0.0:
+                                    slope = margin if margin < 1.0 else 1.0
+                                    # smooth hinge h = slope * (margin - slope / 2)
+                                    push += w * slope * (margin - 0.5 * slope)
+                                    target_coef[row, m] += c * w * slope
+                                    slope_sum += slope
+                            pair_coef -= c * w * slope_sum
+                        if want_grad and pair_coef != 0.0:
+                            for a in range(d):
+                                g = pair_coef * (Z[i, a] - Z[l, a])
+                                gz[i, a] += g
+                                gz[l, a] -= g
+    if want_grad:
+        for i in range(n):
+            for m in range(k):
+                j = targets[i, m]
+                for a in range(d):
+                    g = target_coef[i, m] * (Z[i, a] - Z[j, a])
+                    gz[i, a] += g
+                    gz[j, a] -= g
+    return pull + c * push
 
 
 def penalty(L):
@@ -265,7 +274,8 @@ def lmca_objective(X, y, L, *, c, lam, n_neighbors, problem=None):
     n_neighbors : int
         Number of target neighbours k.
     problem : TripletProblem, optional
-        Precomputed structure for (X, y, n_neighbors).
+        Precomputed structure for (X, y, n_neighbors); then X must be in the
+        sample order it was built with.
 
     Returns
     -------
@@ -275,6 +285,8 @@ def lmca_objective(X, y, L, *, c, lam, n_neighbors, problem=None):
         Gradient of the smooth part (pull + c * push), ``2 (G Z)^T X``.
     """
     if problem is None:
+        order = np.argsort(y, kind="stable")
+        X, y = X[order], np.asarray(y)[order]
         problem = TripletProblem(X, y, n_neighbors)
     value, gz = problem.value_and_gz(X @ L.T, c)
     return value + lam * penalty(L), 2.0 * gz.T @ X

@@ -19,28 +19,11 @@ from affordlearn.learn._lmca import (
 )
 from affordlearn.learn._objective import TripletProblem
 from affordlearn.learn._solver import (
-    minimize_lmca,
+    cold_start,
     pca_components,
-    scale_to_objective,
     single_blas_thread,
+    solve_path,
 )
-
-
-def _path_on_problem(X, problem, start, *, c, lams, max_iter, tol):
-    """Solutions for `lams` (ascending), each started from the previous one.
-
-    Going from small to large lambda: L = 0 is a local minimum for every
-    lambda > 0, so a path that started at a large lambda would stay at zero.
-    """
-    solutions = []
-    components, step = start, None
-    for lam in lams:
-        result = minimize_lmca(
-            X, problem, components, c=c, lam=lam, max_iter=max_iter, tol=tol, step=step
-        )
-        components, step = result.components, result.step
-        solutions.append(components)
-    return solutions
 
 
 def _sorted_lams(lams):
@@ -93,9 +76,10 @@ def lmca_path(
     X_sorted, y_sorted = sort_by_class(X, y_index)
     with single_blas_thread():
         problem = TripletProblem(X_sorted, y_sorted, n_neighbors)
-        if init_components is None:
+        cold = init_components is None
+        if cold:
             direction = pca_components(X_sorted, n_components, np.random.RandomState(_PCA_SEED))
-            start = scale_to_objective(X_sorted, problem, direction, c=c, lam=lams[order[0]])
+            start = cold_start(X_sorted, problem, direction, c=c, lam=lams[order[0]])
         else:
             start = np.asarray(init_components, dtype=float)
             if start.shape != (n_components, X.shape[1]):
@@ -103,11 +87,12 @@ def lmca_path(
                     f"init_components has shape {start.shape}; expected "
                     f"({n_components}, {X.shape[1]})"
                 )
-        solutions = _path_on_problem(
-            X_sorted, problem, start, c=c, lams=lams[order], max_iter=max_iter, tol=tol
+        results = solve_path(
+            X_sorted, problem, start, c=c, lams=lams[order], max_iter=max_iter, tol=tol,
+            cold=cold,
         )
     out = np.empty((lams.size, n_components, X.shape[1]))
-    out[order] = np.stack(solutions)
+    out[order] = np.stack([result.components for result in results])
     return out
 
 
@@ -254,11 +239,11 @@ class LMCACV(ClassifierMixin, BaseEstimator):
             X_sorted, y_sorted = sort_by_class(X, y_index)
             problem = TripletProblem(X_sorted, y_sorted, self.n_neighbors)
             direction = pca_components(X_sorted, n_components, np.random.RandomState(_PCA_SEED))
-            start = scale_to_objective(X_sorted, problem, direction, c=best_c, lam=path_lams[0])
-            refit_start = _path_on_problem(
+            start = cold_start(X_sorted, problem, direction, c=best_c, lam=path_lams[0])
+            refit_start = solve_path(
                 X_sorted, problem, start, c=best_c, lams=path_lams,
-                max_iter=self.max_iter, tol=self.tol,
-            )[-1]
+                max_iter=self.max_iter, tol=self.tol, cold=True,
+            )[-1].components
         self.best_estimator_ = LMCAClassifier(
             n_components=n_components,
             n_neighbors=self.n_neighbors,
@@ -289,12 +274,13 @@ class LMCACV(ClassifierMixin, BaseEstimator):
         direction = pca_components(X_sorted, n_components, np.random.RandomState(_PCA_SEED))
         scores = np.empty((cs.size, lams.size))
         for c_index, c in enumerate(cs):
-            start = scale_to_objective(X_sorted, problem, direction, c=c, lam=lams[lam_order[0]])
-            path = _path_on_problem(
+            start = cold_start(X_sorted, problem, direction, c=c, lam=lams[lam_order[0]])
+            path = solve_path(
                 X_sorted, problem, start, c=c, lams=lams[lam_order],
-                max_iter=self.max_iter, tol=self.tol,
+                max_iter=self.max_iter, tol=self.tol, cold=True,
             )
-            for lam_index, components in zip(lam_order, path):
+            for lam_index, result in zip(lam_order, path):
+                components = result.components
                 vote = knn_vote_share(
                     X_sorted @ components.T, y_sorted, X_test @ components.T,
                     self.n_neighbors, n_classes,

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from affordlearn.learn._objective import column_norms, group_soft_threshold, penalty
+from affordlearn.learn._objective import _objective_kernel, column_norms, njit, penalty
 
 # Backtracking: shrink the step by this factor until the quadratic upper bound holds;
 # after an accepted step, try a slightly longer one next time (the local curvature
@@ -88,55 +88,121 @@ def minimize_lmca(X, problem, L0, *, c, lam, max_iter, tol, step=None):
     """
     if step is None:
         step = initial_step(X, problem, c)
-    L = np.array(L0, dtype=float, copy=True)
-    Z = X @ L.T
-    f, gz = problem.value_and_gz(Z, c)
-    grad = 2.0 * gz.T @ X
-    objective = f + lam * penalty(L)
-    L_prev, Z_prev = L, Z
+    components, objective, n_iter, step, converged = _fista(
+        np.ascontiguousarray(X, dtype=float),
+        problem.targets,
+        problem.weights,
+        problem.class_bounds,
+        problem.row_class,
+        np.array(L0, dtype=float, order="C", copy=True),
+        float(c),
+        float(lam),
+        int(max_iter),
+        float(tol),
+        float(step),
+    )
+    return SolverResult(components, float(objective), int(n_iter), float(step), bool(converged))
+
+
+@njit(cache=True)
+def _group_penalty(L):
+    total = 0.0
+    for col in range(L.shape[1]):
+        sq = 0.0
+        for row in range(L.shape[0]):
+            sq += L[row, col] * L[row, col]
+        total += np.sqrt(sq)
+    return total
+
+
+@njit(cache=True)
+def _prox_step(Y, grad, step, lam, out):
+    """out = group_soft_threshold(Y - step * grad, step * lam), column by column."""
+    threshold = step * lam
+    for col in range(Y.shape[1]):
+        sq = 0.0
+        for row in range(Y.shape[0]):
+            value = Y[row, col] - step * grad[row, col]
+            out[row, col] = value
+            sq += value * value
+        norm = np.sqrt(sq)
+        shrink = 1.0 - threshold / norm if norm > threshold else 0.0
+        for row in range(Y.shape[0]):
+            out[row, col] *= shrink
+
+
+@njit(cache=True)
+def _fista(X, targets, weights, class_bounds, row_class, L, c, lam, max_iter, tol, step):
+    """The FISTA loop of :func:`minimize_lmca`, compiled (one fit is ~100 iterations
+    of small array operations, where interpreter overhead would dominate)."""
+    n = X.shape[0]
+    d = L.shape[0]
+    gz = np.zeros((n, d))
+    Z = np.dot(X, L.T)
+    f = _objective_kernel(Z, targets, weights, class_bounds, row_class, c, True, gz)
+    grad = 2.0 * np.dot(gz.T, X)
+    have_grad = True
+    objective = f + lam * _group_penalty(L)
+    L_prev = L.copy()
+    Z_prev = Z.copy()
+    L_new = np.empty_like(L)
     momentum_t = 1.0
     converged = False
     n_iter = 0
     while n_iter < max_iter:
         n_iter += 1
-        next_t = 0.5 * (1.0 + np.sqrt(1.0 + 4.0 * momentum_t**2))
+        next_t = 0.5 * (1.0 + np.sqrt(1.0 + 4.0 * momentum_t * momentum_t))
         beta = (momentum_t - 1.0) / next_t
         if beta > 0.0:
             Y = L + beta * (L - L_prev)
             ZY = Z + beta * (Z - Z_prev)  # X Y^T by linearity
-            fY, gzY = problem.value_and_gz(ZY, c)
-            gradY = 2.0 * gzY.T @ X
+            gz[:] = 0.0
+            fY = _objective_kernel(ZY, targets, weights, class_bounds, row_class, c, True, gz)
+            gradY = 2.0 * np.dot(gz.T, X)
         else:
-            if grad is None:
-                f, gz = problem.value_and_gz(Z, c)
-                grad = 2.0 * gz.T @ X
+            if not have_grad:
+                gz[:] = 0.0
+                f = _objective_kernel(Z, targets, weights, class_bounds, row_class, c, True, gz)
+                grad = 2.0 * np.dot(gz.T, X)
+                have_grad = True
             Y, fY, gradY = L, f, grad
         for _ in range(_MAX_BACKTRACKS):
-            L_new = group_soft_threshold(Y - step * gradY, step * lam)
-            Z_new = X @ L_new.T
-            delta = L_new - Y
-            f_new = problem.value(Z_new, c)
-            bound = fY + float(np.vdot(gradY, delta)) + float(np.vdot(delta, delta)) / (2.0 * step)
-            if f_new <= bound + 1e-12 * abs(fY):
+            _prox_step(Y, gradY, step, lam, L_new)
+            Z_new = np.dot(X, L_new.T)
+            f_new = _objective_kernel(Z_new, targets, weights, class_bounds, row_class, c, False, gz)
+            linear = 0.0
+            quadratic = 0.0
+            for row in range(d):
+                for col in range(L.shape[1]):
+                    delta = L_new[row, col] - Y[row, col]
+                    linear += gradY[row, col] * delta
+                    quadratic += delta * delta
+            # sufficient decrease: f below its quadratic upper model at Y
+            if f_new <= fY + linear + quadratic / (2.0 * step) + 1e-12 * abs(fY):
                 break
             step *= _STEP_SHRINK
-        objective_new = f_new + lam * penalty(L_new)
+        objective_new = f_new + lam * _group_penalty(L_new)
         if objective_new > objective and beta > 0.0:
             # Momentum overshot: restart from L without it (the same iteration again).
             momentum_t = 1.0
-            L_prev, Z_prev = L, Z
+            L_prev[:] = L
+            Z_prev[:] = Z
             continue
         decrease = objective - objective_new
-        L_prev, Z_prev = L, Z
-        L, Z, f = L_new, Z_new, f_new
-        grad = None  # computed only if the next iteration has no momentum
+        L_prev[:] = L
+        Z_prev[:] = Z
+        L[:] = L_new
+        Z = Z_new
+        f = f_new
+        have_grad = False  # computed only if the next iteration has no momentum
         objective = objective_new
         momentum_t = next_t
         step *= _STEP_GROW
         if decrease <= tol * max(abs(objective), 1e-300):
             converged = True
             break
-    return SolverResult(L, float(objective), n_iter, step, converged)
+    return L, objective, n_iter, step, converged
+
 
 
 def pca_components(X, n_components, random_state):
@@ -198,3 +264,65 @@ def single_blas_thread():
 
         _BLAS_CONTROLLER = ThreadpoolController()
     return _BLAS_CONTROLLER.limit(limits=1, user_api="blas")
+
+
+# Penalty weights, as fractions of the first lambda, solved before it when a fit
+# starts cold: L = 0 is a local minimum for every lambda > 0, and a strong
+# penalty applied at once to the (non-discriminative) PCA start collapses it.
+CONTINUATION = (1e-3, 1e-2, 1e-1)
+# The warm-up solutions are discarded, so they are solved loosely.
+_WARMUP_TOL = 1e-3
+
+
+def solve_path(X, problem, start, *, c, lams, max_iter, tol, cold):
+    """Solve `lams` (ascending) in turn, each from the previous solution.
+
+    Small to large: L = 0 is a local minimum for every lambda > 0, so a path
+    that started at a large lambda would stay at zero.
+
+    Parameters
+    ----------
+    X : ndarray of shape (N, D)
+        Inputs, in the sample order `problem` was built with.
+    problem : TripletProblem
+    start : ndarray of shape (d, D)
+        Starting map.
+    c : float
+        Push weight.
+    lams : sequence of float
+        Penalty weights, ascending.
+    max_iter, tol
+        Per solve, as in :func:`minimize_lmca`.
+    cold : bool
+        `start` is not a solution of anything (PCA or random direction): the
+        first lambda is then preceded by the :data:`CONTINUATION` warm-up.
+
+    Returns
+    -------
+    results : list of SolverResult
+        One per lambda; ``n_iter`` of the first includes the warm-up iterations.
+    """
+    components, step, warmup_iter = start, None, 0
+    if cold and lams[0] > 0:
+        for fraction in CONTINUATION:
+            result = minimize_lmca(
+                X, problem, components, c=c, lam=lams[0] * fraction,
+                max_iter=max_iter, tol=max(tol, _WARMUP_TOL), step=step,
+            )
+            components, step = result.components, result.step
+            warmup_iter += result.n_iter
+    results = []
+    for lam in lams:
+        result = minimize_lmca(
+            X, problem, components, c=c, lam=lam, max_iter=max_iter, tol=tol, step=step
+        )
+        components, step = result.components, result.step
+        results.append(result)
+    results[0].n_iter += warmup_iter
+    return results
+
+
+def cold_start(X, problem, direction, *, c, lam):
+    """The scaled starting map for a cold path whose first penalty is `lam`."""
+    first = lam * CONTINUATION[0] if lam > 0 else 0.0
+    return scale_to_objective(X, problem, direction, c=c, lam=first)

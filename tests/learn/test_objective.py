@@ -1,0 +1,101 @@
+"""The vectorised LMCA-R objective against its definition (SPEC section 5)."""
+
+import numpy as np
+import pytest
+
+from affordlearn.learn import group_soft_threshold, lmca_objective, smooth_hinge
+from affordlearn.learn._objective import TripletProblem, target_neighbors
+
+
+def brute_force_objective(X, y, L, c, lam, k):
+    """E(L) by the triple loop of the paper's equation, with nothing precomputed."""
+    n = len(y)
+    total = 0.0
+    for i in range(n):
+        same = [j for j in range(n) if j != i and y[j] == y[i]]
+        dist_same = [np.sum((X[i] - X[j]) ** 2) for j in same]
+        targets = [same[p] for p in np.argsort(dist_same, kind="stable")[:k]]
+        weight = n / np.sum(y == y[i])
+        for j in targets:
+            d_ij = np.sum((L @ (X[i] - X[j])) ** 2)
+            total += weight * d_ij
+            for l in range(n):
+                if y[l] != y[i]:
+                    d_il = np.sum((L @ (X[i] - X[l])) ** 2)
+                    z = d_ij - d_il + 1.0
+                    hinge = 0.0 if z <= 0 else (z * z / 2 if z < 1 else z - 0.5)
+                    total += c * weight * hinge
+    return total + lam * np.sum(np.linalg.norm(L, axis=0))
+
+
+@pytest.mark.parametrize("n_classes, scale", [(2, 0.3), (2, 1.0), (3, 0.5)])
+def test_objective_equals_brute_force_triple_loop(n_classes, scale):
+    rng = np.random.default_rng(n_classes)
+    X = rng.normal(size=(24, 5))
+    y = np.arange(24) % n_classes
+    rng.shuffle(y)
+    L = scale * rng.normal(size=(2, 5))
+    value, _ = lmca_objective(X, y, L, c=0.7, lam=0.3, n_neighbors=3)
+    expected = brute_force_objective(X, y, L, 0.7, 0.3, 3)
+    assert value == pytest.approx(expected, rel=1e-12)
+
+
+@pytest.mark.parametrize("c", [0.0, 0.5, 4.0])
+def test_gradient_matches_central_differences(c):
+    rng = np.random.default_rng(7)
+    X = rng.normal(size=(30, 6))
+    y = np.sort((rng.random(30) < 0.4).astype(int))
+    # a scale where some impostors sit in each branch of the smooth hinge
+    L = 0.4 * rng.normal(size=(3, 6))
+    problem = TripletProblem(X, y, 3)
+    _, gradient = lmca_objective(X, y, L, c=c, lam=0.0, n_neighbors=3, problem=problem)
+    numeric = np.zeros_like(L)
+    eps = 1e-6
+    for index in np.ndindex(L.shape):
+        step = np.zeros_like(L)
+        step[index] = eps
+        numeric[index] = (
+            problem.value(X @ (L + step).T, c) - problem.value(X @ (L - step).T, c)
+        ) / (2 * eps)
+    relative_error = np.linalg.norm(gradient - numeric) / np.linalg.norm(numeric)
+    assert relative_error < 1e-6
+
+
+def test_hinge_branches_are_active_in_gradient_check():
+    # Guards the finite-difference test above: its point must exercise the
+    # quadratic and the linear branch of h, or it would not test them.
+    rng = np.random.default_rng(7)
+    X = rng.normal(size=(30, 6))
+    y = np.sort((rng.random(30) < 0.4).astype(int))
+    L = 0.4 * rng.normal(size=(3, 6))
+    Z = X @ L.T
+    targets = target_neighbors(X, y, 3)
+    d_target = np.sum((Z[:, None, :] - Z[targets]) ** 2, axis=2)
+    d_all = np.sum((Z[:, None, :] - Z[None, :, :]) ** 2, axis=2)
+    margins = d_target[:, :, None] - d_all[:, None, :] + 1.0
+    opposite = np.broadcast_to((y[:, None] != y[None, :])[:, None, :], margins.shape)
+    margins = margins[opposite]
+    assert np.any((margins > 0) & (margins < 1)) and np.any(margins >= 1) and np.any(margins <= 0)
+
+
+def test_smooth_hinge_known_values():
+    z = np.array([-2.0, 0.0, 0.5, 1.0, 3.0])
+    assert np.allclose(smooth_hinge(z), [0.0, 0.0, 0.125, 0.5, 2.5])
+
+
+def test_group_soft_threshold_shrinks_columns_and_zeroes_small_ones():
+    L = np.array([[3.0, 0.1, 0.0], [4.0, 0.1, 2.0]])
+    out = group_soft_threshold(L, 1.0)
+    assert np.allclose(out[:, 0], L[:, 0] * (1 - 1.0 / 5.0))
+    assert np.all(out[:, 1] == 0.0)
+    assert np.allclose(out[:, 2], [0.0, 1.0])
+    assert np.array_equal(group_soft_threshold(L, 0.0), L)
+
+
+def test_target_neighbors_are_nearest_same_class_points():
+    X = np.array([[0.0], [1.0], [3.0], [10.0], [0.5], [2.0]])
+    y = np.array([0, 0, 0, 1, 1, 1])
+    targets = target_neighbors(X, y, 2)
+    assert targets[0].tolist() == [1, 2]
+    assert targets[3].tolist() == [5, 4]
+    assert targets[4].tolist() == [5, 3]
