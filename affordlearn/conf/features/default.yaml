@@ -1,0 +1,24 @@
+# extract-features: the paper's named vector (SPEC section 4).
+fpfh:
+  names: [fpfh_r5cm, fpfh_r2cm, fpfh_r6cm]
+  radii_m: [0.05, 0.02, 0.06]
+  words: [40, 20, 40]        # k-means codebook sizes (= histogram widths)
+  voxel_fraction: 0.2        # each radius on its own voxel grid of radius * this
+hog:
+  words: 40
+  patch_px: 96               # square object patch the HoG blocks tile
+primitives:
+  voxel_m: 0.004             # fits run on this grid (normals from 2 voxels around)
+  tolerance_m: 0.005         # inlier distance to the surface
+  max_angle_deg: 30.0        # inlier normal deviation
+  iterations: 256            # hypotheses per primitive (the cuboid uses a quarter)
+  max_points: 1500           # seeded subsample of grid points
+codebook:
+  max_descriptors: 20000     # pooled descriptors are subsampled (seeded) to this for k-means
+crop_pad: 0.1                # image crop margin (material classifier, CNN, HoG patch)
+min_points: 10               # objects with fewer points are skipped
+material:
+  folder: null               # material image folder (class = subfolder); null = the latest synth artifact's materials/
+cnn:
+  model: models/mobilenetv2-12-int8.onnx   # without the file: no cnn.npz, material classifier on the Fisher vector alone
+reuse_models_from: null      # a features artifact key: load its codebooks and material model instead of fitting

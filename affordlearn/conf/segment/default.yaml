@@ -1,0 +1,26 @@
+# segment-plane: table plane, the object above it, its cloud and mask (SPEC section 4).
+depth_max_m: null            # readings beyond it are missing; null = intrinsics.json's depth_max_m
+plane:
+  distance_m: 0.01           # RANSAC inlier distance
+  iterations: 300            # 3-point hypotheses (vectorised, seeded by `seed`)
+  max_points: 8000           # hypotheses are scored on a seeded subsample
+  min_facing_cos: 0.3        # the plane normal must face the camera (rejects walls seen edge-on)
+table_surface: quadratic     # quadratic | plane: heights above a fitted cloth surface, or the plane
+min_height_m: 0.01           # object seeds: points 1-50 cm above the table
+max_height_m: 0.50
+grow_height_m: 0.004         # seeds grow into touching points at least this high (flat tools)
+voxel_m: 0.01                # seed clustering grid (26-connected voxels)
+min_cluster_points: 50       # smaller seed clusters are noise
+fill_dropout: true           # missing-depth holes surrounded by table count as a flat object
+min_hole_px: 150             # ... when at least this large (also the minimum colour-evidence blob)
+hole_ring_px: 3
+hole_min_table_fraction: 0.75
+colour_contrast: true        # pixels whose colour stands out from the table's count as a flat object
+colour_sigma: 10.0           # ... beyond this many table standard deviations (Mahalanobis, CIELab)
+table_erode_px: 10           # colour evidence only this far inside the table's edge
+registration_px: 10          # ... and not within this of a tall object (colour-depth misregistration)
+min_relative_area: 0.25      # candidates below this fraction of the largest are not chosen
+mask_close_px: 5             # closing of the mask (fills depth pinholes)
+contact_sheet:
+  columns: 10
+  thumb_width: 192

@@ -1,0 +1,1 @@
+"""Geometry of one capture: back-projection, table plane, object cluster, shape descriptors."""

@@ -1,0 +1,321 @@
+"""segment-plane for one capture: table surface, points above it, the object, its mask.
+
+Real captures need two allowances beyond "points 1-50 cm above the plane" (SPEC section 4):
+
+* A cloth over a box is not flat: it domes by about a centimetre. The heights are measured
+  against a quadratic surface fitted to the plane's inliers (``table_surface="quadratic"``),
+  not against the plane itself; the plane is still what the features use.
+* Flat tools lying on the table (knives, scissors, saws) rise only millimetres above it, and
+  their metal often returns no depth at all. So the object grows from its seed (points at least
+  ``min_height_m`` high) into connected points at least ``grow_height_m`` high, and into holes of
+  missing depth that the table surrounds (``fill_dropout``) and into pixels whose colour
+  stands out from the table's (``colour_contrast``, when the colour image is given; some flat
+  tools show no depth signal at all). Those pixels get the point where their ray meets the
+  table surface, flagged ``filled``: a flat object lies on the table, so that is where it is.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping
+
+import cv2
+import numpy as np
+
+from affordlearn.geometry.backproject import valid_depth_m
+from affordlearn.geometry.cluster import voxel_clusters
+from affordlearn.geometry.plane import fit_table_plane, height_above_plane, table_frame
+
+
+class SegmentationError(ValueError):
+    """The capture holds no usable object (the message is the one-line reason)."""
+
+
+@dataclass(frozen=True)
+class ObjectSegment:
+    """The object of one capture.
+
+    Attributes
+    ----------
+    xyz : ndarray (n, 3) float32
+        Object points in the camera frame (metres).
+    pixel : ndarray (n, 2) int32
+        ``(row, col)`` of each point in the depth image.
+    filled : ndarray (n,) bool
+        Points placed on the table surface in a depth dropout hole (no reading there).
+    plane : ndarray (4,) float64
+        Table plane, unit normal towards the camera.
+    mask : ndarray (H, W) uint8
+        255 on the object's pixels (depth image size).
+    n_table_points : int
+        Inliers of the table plane (for diagnostics).
+    """
+
+    xyz: np.ndarray
+    pixel: np.ndarray
+    filled: np.ndarray
+    plane: np.ndarray
+    mask: np.ndarray
+    n_table_points: int
+
+
+def _disk(size: int) -> np.ndarray:
+    return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size))
+
+
+def close_mask(mask: np.ndarray, close_px: int) -> np.ndarray:
+    """Morphological closing with an elliptic kernel (fills pinholes of depth dropout)."""
+    if close_px <= 1:
+        return mask
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (close_px, close_px))
+    return cv2.morphologyEx(mask, cv2.MORPH_CLOSE, kernel)
+
+
+def fit_surface_offset(
+    xyz: np.ndarray, plane: np.ndarray, inliers: np.ndarray, degree: int = 2, max_points: int = 10000
+) -> np.ndarray:
+    """Coefficients of a polynomial height field h(u, v) over the table frame, on the inliers.
+
+    Returns coefficients for :func:`surface_offset`; degree 0 gives the plane itself.
+    """
+    if degree == 0 or inliers.sum() < 20:
+        return np.zeros(1)
+    index = np.nonzero(inliers)[0]
+    index = index[:: max(1, len(index) // max_points)]  # a regular subsample is plenty for 6 coefficients
+    uvh = (xyz[index].astype(np.float64)) @ table_frame(plane).T
+    design = _poly_design(uvh[:, 0], uvh[:, 1], degree)
+    h = uvh[:, 2] + plane[3]
+    coef, *_ = np.linalg.lstsq(design, h, rcond=None)
+    # One reweighting step: drop the worst 10 % (object feet, cloth folds) and refit.
+    resid = np.abs(design @ coef - h)
+    keep = resid <= np.quantile(resid, 0.9)
+    coef, *_ = np.linalg.lstsq(design[keep], h[keep], rcond=None)
+    return coef
+
+
+def _poly_design(u: np.ndarray, v: np.ndarray, degree: int) -> np.ndarray:
+    cols = [u**i * v**j for i in range(degree + 1) for j in range(degree + 1 - i)]
+    return np.stack(cols, axis=1)
+
+
+def surface_offset(xyz: np.ndarray, plane: np.ndarray, coef: np.ndarray) -> np.ndarray:
+    """Height of the table surface above the plane below each point."""
+    if len(coef) == 1:
+        return np.full(len(xyz), float(coef[0]))
+    degree = int(round((np.sqrt(8 * len(coef) + 1) - 3) / 2))
+    uv = np.asarray(xyz, dtype=np.float64) @ table_frame(plane)[:2].T
+    return _poly_design(uv[:, 0], uv[:, 1], degree) @ coef
+
+
+def _enclosed_holes(
+    missing: np.ndarray, table_like: np.ndarray, min_area: int, ring_px: int, min_table_fraction: float
+) -> np.ndarray:
+    """Label image of missing-depth holes surrounded by table (0 = not an accepted hole)."""
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(missing.astype(np.uint8), connectivity=8)
+    h, w = missing.shape
+    accepted = np.zeros(n, dtype=bool)
+    kernel = np.ones((2 * ring_px + 1, 2 * ring_px + 1), np.uint8)
+    for k in range(1, n):
+        x, y, bw, bh, area = stats[k]
+        if area < min_area or x == 0 or y == 0 or x + bw >= w or y + bh >= h:
+            continue  # too small, or touches the border (background beyond the table)
+        y0, y1 = max(0, y - ring_px), min(h, y + bh + ring_px)
+        x0, x1 = max(0, x - ring_px), min(w, x + bw + ring_px)
+        blob = (labels[y0:y1, x0:x1] == k).astype(np.uint8)
+        ring = (cv2.dilate(blob, kernel) > 0) & (blob == 0) & ~missing[y0:y1, x0:x1]
+        if ring.sum() == 0:
+            continue
+        accepted[k] = table_like[y0:y1, x0:x1][ring].mean() >= min_table_fraction
+    accepted[0] = False
+    return np.where(accepted[labels], labels, 0)
+
+
+def table_colour_distance(lab: np.ndarray, table_pixels: np.ndarray, trim: float = 0.9) -> np.ndarray:
+    """Mahalanobis distance (in table standard deviations) of every pixel's CIELab colour to the table's.
+
+    The table's colour is a Gaussian fitted to the table pixels with the least typical
+    ``1 - trim`` of them trimmed twice (objects lying flat are among the plane's inliers).
+    """
+    colours = lab[table_pixels[:, 0], table_pixels[:, 1]].astype(np.float64)
+    colours = colours[:: max(1, len(colours) // 20000)]
+    mean = np.median(colours, axis=0)
+    cov = np.cov((colours - mean).T) + 1e-6 * np.eye(3)
+    for _ in range(2):
+        d2 = np.einsum("ij,jk,ik->i", colours - mean, np.linalg.inv(cov), colours - mean)
+        keep = d2 <= np.quantile(d2, trim)
+        mean = colours[keep].mean(axis=0)
+        cov = np.cov(colours[keep].T) + 1.0 * np.eye(3)  # +1: JPEG quantisation floor
+    # Whiten with the Cholesky factor of the precision: d^2 = ||(c - mean) W||^2.
+    whiten = np.linalg.cholesky(np.linalg.inv(cov)).astype(np.float32)
+    diff = lab.reshape(-1, 3).astype(np.float32) - mean.astype(np.float32)
+    return np.linalg.norm(diff @ whiten, axis=1).reshape(lab.shape[:2])
+
+
+def rays_to_surface(
+    rows: np.ndarray, cols: np.ndarray, intrinsics: Mapping[str, float], plane: np.ndarray, coef: np.ndarray
+) -> np.ndarray:
+    """Points where the pixels' rays meet the table surface (plane + polynomial offset)."""
+    k = intrinsics
+    ray = np.stack([(cols - k["cx"]) / k["fx"], (rows - k["cy"]) / k["fy"], np.ones(len(rows))], axis=1)
+    denom = ray @ plane[:3]
+    t = -plane[3] / denom
+    for _ in range(2):  # fixed point: the offset varies slowly over the table
+        offset = surface_offset(ray * t[:, None], plane, coef)
+        t = -(plane[3] - offset) / denom
+    return ray * t[:, None]
+
+
+def segment_object(
+    depth: np.ndarray,
+    intrinsics: Mapping[str, float],
+    *,
+    depth_max_m: float | None = None,
+    plane_distance_m: float = 0.01,
+    plane_iterations: int = 300,
+    plane_max_points: int = 8000,
+    min_facing_cos: float = 0.3,
+    table_surface: str = "quadratic",
+    min_height_m: float = 0.01,
+    max_height_m: float = 0.50,
+    grow_height_m: float = 0.004,
+    voxel_m: float = 0.01,
+    min_cluster_points: int = 50,
+    fill_dropout: bool = True,
+    min_hole_px: int = 150,
+    hole_ring_px: int = 3,
+    hole_min_table_fraction: float = 0.75,
+    min_relative_area: float = 0.25,
+    mask_close_px: int = 5,
+    rgb: np.ndarray | None = None,
+    colour_contrast: bool = True,
+    colour_sigma: float = 10.0,
+    table_erode_px: int = 10,
+    registration_px: int = 10,
+    seed: int = 0,
+) -> ObjectSegment:
+    """Segment the object lying or standing on the table in one depth image.
+
+    Back-project, RANSAC the table plane facing the camera, measure heights above the table
+    surface, seed objects with voxel clusters of points ``min_height_m``-``max_height_m`` high
+    (and, with ``fill_dropout``, with dropout holes the table surrounds), grow each seed in the
+    image into touching points at least ``grow_height_m`` high, and keep the object whose pixel
+    centroid is nearest the image centre.
+
+    Raises
+    ------
+    SegmentationError
+        With a one-line reason when there is no depth, no plane or no object.
+    """
+    k = intrinsics
+    zmax = float(k["depth_max_m"] if depth_max_m is None else depth_max_m)
+    z = valid_depth_m(depth, float(k["depth_scale"]), zmax)
+    valid = np.isfinite(z)
+    n_valid = int(valid.sum())
+    if n_valid == 0:
+        raise SegmentationError("depth image has no valid reading (all 0 or beyond depth_max_m)")
+    if n_valid < 100:
+        raise SegmentationError(f"only {n_valid} valid depth readings, too few for a table plane")
+    rows, cols = np.nonzero(valid)
+    ray = np.stack(
+        [(cols - k["cx"]) / k["fx"], (rows - k["cy"]) / k["fy"], np.ones(len(rows))], axis=1
+    )
+    xyz = ray * z[rows, cols, None].astype(np.float64)
+    try:
+        plane, inliers = fit_table_plane(
+            xyz, plane_distance_m, plane_iterations, seed, plane_max_points, min_facing_cos
+        )
+    except ValueError as err:
+        raise SegmentationError(f"no table plane: {err}") from None
+    degree = {"plane": 0, "quadratic": 2}[table_surface]
+    coef = fit_surface_offset(xyz, plane, inliers, degree)
+    height = height_above_plane(xyz, plane) - surface_offset(xyz, plane, coef)
+
+    shape = depth.shape
+    height_img = np.full(shape, np.nan)
+    height_img[rows, cols] = height
+    strong = (height >= min_height_m) & (height <= max_height_m)
+    weak_img = (height_img >= grow_height_m) & (height_img <= max_height_m)
+    # Speckle of the cloth at the low threshold must not bridge objects: open it first.
+    weak_img = cv2.morphologyEx(weak_img.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
+
+    seeds = np.zeros(shape, dtype=bool)
+    labels = voxel_clusters(xyz[strong], voxel_m, min_cluster_points)
+    seed_pix = np.stack([rows[strong], cols[strong]], axis=1)[labels >= 0]
+    seeds[seed_pix[:, 0], seed_pix[:, 1]] = True
+    table_like = np.abs(height_img) < min_height_m
+    flat = np.zeros(shape, dtype=bool)  # evidence of a flat object: no usable height there
+    if fill_dropout:
+        flat |= _enclosed_holes(~valid, table_like, min_hole_px, hole_ring_px, hole_min_table_fraction) > 0
+    if colour_contrast and rgb is not None:
+        if rgb.shape[:2] != shape:
+            rgb = cv2.resize(rgb, (shape[1], shape[0]), interpolation=cv2.INTER_AREA)
+        lab = cv2.cvtColor(rgb, cv2.COLOR_RGB2LAB)
+        table_pix = np.stack([rows[inliers], cols[inliers]], axis=1)
+        distance = table_colour_distance(lab, table_pix)
+        # Only on the table itself (its inliers, dropout closed), away from its edges, and not
+        # within the colour-depth misregistration of tall objects (their colour would spill).
+        footprint = np.zeros(shape, dtype=np.uint8)
+        footprint[table_pix[:, 0], table_pix[:, 1]] = 1
+        footprint = cv2.morphologyEx(footprint, cv2.MORPH_CLOSE, _disk(2 * table_erode_px + 11))
+        n_fp, fp_lab, fp_stats, _ = cv2.connectedComponentsWithStats(footprint, connectivity=8)
+        if n_fp > 1:
+            footprint = (fp_lab == 1 + int(np.argmax(fp_stats[1:, cv2.CC_STAT_AREA]))).astype(np.uint8)
+        if table_erode_px > 0:
+            footprint = cv2.erode(footprint, _disk(2 * table_erode_px + 1))
+        tall = np.zeros(shape, dtype=np.uint8)
+        tall[rows[strong], cols[strong]] = 1
+        if registration_px > 0:
+            footprint[cv2.dilate(tall, _disk(2 * registration_px + 1)) > 0] = 0
+        low = ~valid | (height_img < grow_height_m)
+        stands_out = (distance > colour_sigma) & (footprint > 0) & low
+        flat |= cv2.morphologyEx(stands_out.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
+    if flat.any():
+        n_flat, flat_lab, flat_stats, _ = cv2.connectedComponentsWithStats(flat.astype(np.uint8), connectivity=8)
+        big = flat_stats[:, cv2.CC_STAT_AREA] >= min_hole_px
+        big[0] = False
+        flat = big[flat_lab]
+    candidate = weak_img | seeds | flat
+    if not (seeds.any() or flat.any()):
+        raise SegmentationError(
+            f"no object above the table plane (no cluster of {min_cluster_points} points "
+            f"{min_height_m * 100:g}-{max_height_m * 100:g} cm above it)"
+        )
+    n_comp, comp = cv2.connectedComponents(candidate.astype(np.uint8), connectivity=8)
+    seeded = np.zeros(n_comp, dtype=bool)
+    seeded[np.unique(comp[seeds | flat])] = True
+    seeded[0] = False
+    centre = ((shape[0] - 1) / 2.0, (shape[1] - 1) / 2.0)
+    rr, cc = np.nonzero(seeded[comp])
+    lab_ = comp[rr, cc]
+    counts = np.bincount(lab_, minlength=n_comp).astype(np.float64)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean_r = np.bincount(lab_, weights=rr, minlength=n_comp) / counts
+        mean_c = np.bincount(lab_, weights=cc, minlength=n_comp) / counts
+    # Nearest the centre among the large components: a stray hole or cloth fold near the
+    # centre must not win over the object beside it.
+    large = seeded & (counts >= min_relative_area * counts[seeded].max())
+    dist = np.where(large, np.hypot(mean_r - centre[0], mean_c - centre[1]), np.inf)
+    chosen = int(np.argmin(dist))
+    region = comp == chosen
+
+    # Measured points: the region's valid pixels above the growth height; flat evidence
+    # without such a height is placed on the table surface.
+    measured = region[rows, cols] & (height >= grow_height_m) & (height <= max_height_m)
+    measured_img = np.zeros(shape, dtype=bool)
+    measured_img[rows[measured], cols[measured]] = True
+    fr, fc = np.nonzero(region & flat & ~measured_img)
+    on_table = rays_to_surface(fr, fc, k, plane, coef)
+    ok = (on_table[:, 2] > 0) & (on_table[:, 2] <= zmax)
+    obj_xyz = np.concatenate([xyz[measured], on_table[ok]]).astype(np.float32)
+    obj_pix = np.concatenate(
+        [np.stack([rows[measured], cols[measured]], axis=1), np.stack([fr[ok], fc[ok]], axis=1)]
+    ).astype(np.int32)
+    filled = np.concatenate([np.zeros(int(measured.sum()), bool), np.ones(int(ok.sum()), bool)])
+    order = np.lexsort((obj_pix[:, 1], obj_pix[:, 0]))  # row-major, like the image
+    obj_xyz, obj_pix, filled = obj_xyz[order], obj_pix[order], filled[order]
+    if len(obj_xyz) == 0:
+        raise SegmentationError("no object above the table plane (the object region has no points)")
+    mask = np.zeros(shape, dtype=np.uint8)
+    mask[obj_pix[:, 0], obj_pix[:, 1]] = 255
+    mask = close_mask(mask, mask_close_px)
+    return ObjectSegment(obj_xyz, obj_pix, filled, plane.astype(np.float64), mask, int(inliers.sum()))

@@ -1,0 +1,250 @@
+"""extract-features: the paper's named feature vector of every segmented capture (SPEC section 4).
+
+Reads the latest segment artifact (or ``inputs.segment=<key>``) and the ingest artifact it was
+made from; writes ``features.npz``, ``groups.csv``, ``labels.csv``, ``cnn.npz`` (when the CNN
+model exists), ``codes/<capture>.npz``, ``codebooks.npz``, ``material_model.npz`` and
+``intrinsics.json`` (docs/ARCHITECTURE.md).
+
+``features.reuse_models_from=<key>`` loads the codebooks and the material model of that
+features artifact instead of fitting them, so new captures are featurised exactly like the
+training data (:func:`load_feature_models`, :func:`affordlearn.features.vector.featurise_capture`).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import logging
+import shutil
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from omegaconf import DictConfig
+
+from affordlearn import artifacts
+from affordlearn.capture.io import read_rgb
+from affordlearn.errors import AffordlearnError
+from affordlearn.features.cnn import load_embedder
+from affordlearn.features.material import MaterialClassifier
+from affordlearn.features.vector import (
+    FeatureParams,
+    assemble_vector,
+    check_codebooks,
+    column_names,
+    describe_capture,
+    fit_codebooks,
+    group_table,
+    point_group_names,
+)
+from affordlearn.parallel import parallel_map
+from affordlearn.stages._common import hydra_stage
+from affordlearn.stages.segment import read_index
+
+log = logging.getLogger("affordlearn.features")
+
+
+@dataclass
+class FeatureModels:
+    """What featurising needs besides the capture: codebooks, material classifier, CNN."""
+
+    codebooks: dict[str, np.ndarray]
+    material: MaterialClassifier
+    embedder: Any = None
+    embedder_reason: str = ""
+
+
+def save_codebooks(path: Path, books: dict[str, np.ndarray]) -> None:
+    np.savez(path, names=np.array(sorted(books), dtype=str), **{k: books[k] for k in sorted(books)})
+
+
+def load_codebooks(path: Path) -> dict[str, np.ndarray]:
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            return {str(name): np.asarray(data[str(name)], dtype=np.float64) for name in data["names"]}
+    except (OSError, ValueError, KeyError) as err:
+        raise AffordlearnError(f"{path}: not a readable codebook file ({err})") from None
+
+
+def load_embedder_from_config(cfg: DictConfig):
+    """The CNN embedder of ``features.cnn.model``, or (None, reason) when the file is absent."""
+    model_path = cfg.features.cnn.model
+    if not model_path:
+        return None, "features.cnn.model is null"
+    return load_embedder(str(model_path))
+
+
+def load_feature_models(artifact: artifacts.Artifact, params: FeatureParams, embedder=None,
+                        embedder_reason: str = "") -> FeatureModels:
+    """Codebooks and material classifier of a features artifact (for ``reuse_models_from``/predict)."""
+    books = load_codebooks(artifact.file("codebooks.npz"))
+    try:
+        check_codebooks(books, params)
+    except ValueError as err:
+        raise AffordlearnError(f"{artifact.path / 'codebooks.npz'}: {err}") from None
+    material = MaterialClassifier.load_npz(artifact.file("material_model.npz"), embedder=embedder)
+    if material.used_cnn_ and embedder is None:
+        raise AffordlearnError(
+            f"{artifact.path / 'material_model.npz'}: trained with the CNN embedding, but {embedder_reason}"
+        )
+    return FeatureModels(books, material, embedder, embedder_reason)
+
+
+def material_folder(cfg: DictConfig) -> tuple[Path, dict[str, artifacts.Artifact]]:
+    """``features.material.folder``, or the ``materials/`` of the latest synth artifact."""
+    folder = cfg.features.material.folder
+    if folder:
+        path = Path(str(folder)).expanduser().resolve()
+        if not path.is_dir():
+            raise AffordlearnError(f"{path}: material image folder not found (features.material.folder)")
+        return path, {}
+    synth = artifacts.resolve_input(cfg, "synth", required=False)
+    if synth is None:
+        raise AffordlearnError(
+            "no material image folder: set features.material.folder=<folder with one subfolder per "
+            "material>, or run `affordlearn synth` (it writes one)"
+        )
+    return synth.file("materials"), {"synth": synth}
+
+
+def describe_one(task: dict[str, Any]):
+    """Pass 1 for one capture (runs in a worker): a CaptureDescription, or a reason string."""
+    try:
+        with np.load(task["points"], allow_pickle=False) as data:
+            xyz, pixel, plane = data["xyz"], data["pixel"], data["plane"]
+        import cv2
+
+        mask = cv2.imread(task["mask"], cv2.IMREAD_UNCHANGED)
+        if mask is None:
+            return f"{task['mask']}: cannot read mask"
+        rgb = read_rgb(task["rgb"])
+    except (OSError, KeyError, ValueError) as err:
+        return f"{task['points']}: {err}"
+    except AffordlearnError as err:
+        return str(err)
+    try:
+        return describe_capture(xyz, pixel, plane, rgb, mask, task["params"], task["seed"])
+    except ValueError as err:
+        return f"{task['points']}: {err}"
+
+
+def run(cfg: DictConfig) -> artifacts.Artifact:
+    seg = artifacts.resolve_input(cfg, "segment")
+    ingest_key = seg.manifest.get("inputs", {}).get("ingest", {}).get("key")
+    if not ingest_key:
+        raise AffordlearnError(f"{seg.path / artifacts.MANIFEST}: segment artifact names no ingest input")
+    ingest = artifacts.load(cfg.get("outputs_root", "outputs"), "ingest", ingest_key)
+    rows, root = read_index(ingest)
+    affordances = json.loads(ingest.file("affordances.json").read_text())
+    with open(seg.file("segments.csv"), newline="") as f:
+        segmented = [r["capture"] for r in csv.DictReader(f)]
+    by_capture = {r["capture"]: r for r in rows}
+    params = FeatureParams.from_config(cfg.features)
+    seed = int(cfg.seed)
+
+    inputs: dict[str, artifacts.Artifact] = {"segment": seg}
+    reuse_key = cfg.features.get("reuse_models_from")
+    reused = None
+    if reuse_key:
+        reused = artifacts.load(cfg.get("outputs_root", "outputs"), "features", str(reuse_key))
+        inputs["models"] = reused
+        folder = None
+    else:
+        folder, synth_inputs = material_folder(cfg)
+        inputs.update(synth_inputs)
+    config = {"features": cfg.features, "seed": seed, "material_folder": str(folder) if folder else None}
+
+    def build(out: artifacts.Staging) -> None:
+        embedder, reason = load_embedder_from_config(cfg)
+        if embedder is None:
+            log.warning("no CNN embedding (%s): material classifier on the Fisher vector alone, no cnn.npz", reason)
+            out.note("cnn", f"absent: {reason}; material classifier on the Fisher vector alone; no cnn.npz")
+        else:
+            out.note("cnn", reason)
+
+        tasks = [
+            {"capture": c, "points": str(seg.path / "points" / f"{c}.npz"), "mask": str(seg.path / "masks" / f"{c}.png"),
+             "rgb": str(root / by_capture[c]["rgb"]), "params": params, "seed": seed}
+            for c in segmented
+        ]
+        started = time.perf_counter()
+        results = parallel_map(describe_one, tasks, n_jobs=int(cfg.n_jobs), desc="features")
+        describe_s = time.perf_counter() - started
+        captures, descs = [], []
+        for task, res in zip(tasks, results):
+            if isinstance(res, str):
+                out.skip(task["capture"], res)
+            else:
+                captures.append(task["capture"])
+                descs.append(res)
+        if not descs:
+            raise AffordlearnError(f"{seg.path}: no capture could be featurised ({len(out.skipped)} skipped)")
+
+        t = time.perf_counter()
+        if reused is not None:
+            models = load_feature_models(reused, params, embedder, reason)
+            out.note("models", f"codebooks and material model reused from features artifact {reused.key}")
+        else:
+            books = fit_codebooks(descs, params, seed)
+            material = MaterialClassifier().fit_folder(folder, seed, embedder=embedder)
+            for item, why in material.skipped_:
+                log.warning("material image skipped: %s: %s", item, why)
+            models = FeatureModels(books, material, embedder, reason)
+            out.note("codebooks", "k-means (MiniBatchKMeans, seeded) fitted on the captures' FPFH and HoG "
+                     "descriptors without labels")
+            out.note("material", f"linear SVMs on the improved Fisher vector of dense SIFT"
+                     f"{' + CNN embedding' if material.used_cnn_ else ''}, trained on {folder}")
+        models_s = time.perf_counter() - t
+
+        t = time.perf_counter()
+        crops = [d.crop for d in descs]
+        embeddings = models.embedder.embed(crops) if models.embedder is not None else None
+        scores = models.material.decision_scores(crops, embeddings if models.material.used_cnn_ else None)
+        material_s = time.perf_counter() - t
+        groups = group_table(params, len(models.material.classes_))
+        columns = column_names(groups)
+        X = np.zeros((len(descs), len(columns)))
+        (out.dir / "codes").mkdir()
+        point_groups = point_group_names(params)
+        for k, (name, desc) in enumerate(zip(captures, descs)):
+            X[k], codes = assemble_vector(desc, models.codebooks, scores[k], groups, params)
+            with np.load(seg.path / "points" / f"{name}.npz", allow_pickle=False) as data:
+                pixel, xyz = data["pixel"], data["xyz"]
+            np.savez(out.dir / "codes" / f"{name}.npz", pixel=pixel, xyz=xyz,
+                     **{g: codes[g] for g in point_groups})
+        if not np.isfinite(X).all():  # assemble_vector guarantees it; a broken guarantee must not pass silently
+            raise AffordlearnError(f"{out.dir / 'features.npz'}: non-finite features")
+
+        np.savez(out.dir / "features.npz", X=X, captures=np.array(captures, dtype=str),
+                 columns=np.array(columns, dtype=str))
+        with open(out.dir / "groups.csv", "w", newline="") as f:
+            writer = csv.writer(f)
+            writer.writerow(["group", "start", "stop", "width", "point_based"])
+            for g in groups:
+                writer.writerow([g.name, g.start, g.stop, g.width, int(g.point_based)])
+        with open(out.dir / "labels.csv", "w", newline="") as f:
+            writer = csv.writer(f)
+            writer.writerow(["capture", "object", *affordances])
+            for name in captures:
+                r = by_capture[name]
+                writer.writerow([name, r["object"], *(int(float(r[a])) for a in affordances)])
+        if embeddings is not None:
+            np.savez(out.dir / "cnn.npz", E=embeddings.astype(np.float32), captures=np.array(captures, dtype=str))
+        save_codebooks(out.dir / "codebooks.npz", models.codebooks)
+        models.material.save_npz(out.dir / "material_model.npz")
+        shutil.copyfile(ingest.file("intrinsics.json"), out.dir / "intrinsics.json")
+
+        per_group = {k: round(float(np.mean([d.seconds.get(k, 0.0) for d in descs])), 4) for k in descs[0].seconds}
+        out.count(captures=len(captures), dims=len(columns), skipped=len(out.skipped),
+                  seconds_per_capture_by_group=per_group,
+                  seconds={"describe": round(describe_s, 2), "models": round(models_s, 2),
+                           "material_and_cnn": round(material_s, 2)})
+        out.note("material_classes", list(models.material.classes_))
+        log.info("features: %d captures x %d columns (%d skipped)", len(captures), len(columns), len(out.skipped))
+
+    return artifacts.produce(cfg, "features", config=config, inputs=inputs, build=build)
+
+
+main = hydra_stage("features", run)
