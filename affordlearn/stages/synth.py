@@ -114,12 +114,16 @@ def render_material_crop(job: tuple, root: str, s: dict) -> dict:
         inst = sample_instance(types[int(rng.integers(len(types)))], rng, material=material)
         parts = build_parts(inst)
         view = crop_view(inst, parts, material, rng, tuple(m["distance_m"]), _ranges(s))
+        if view is None:  # this instance shows the material on no part (e.g. only a hidden one)
+            continue
         out = render_crop(parts, view, int(m["size_px"]), float(s["intrinsics"]["fx"]))
         cov = float((out["material"] == MATERIALS.index(material)).mean())
         if cov > best_cov:
             best, best_cov = out["rgb"], cov
         if cov >= float(m["min_coverage"]):
             break
+    if best is None:
+        raise AffordlearnError(f"synth: no object type shows {material} after {m['attempts']} attempts")
     path = Path(root) / "materials" / material / f"{material}_{k:03d}.png"
     cv2.imwrite(str(path), cv2.cvtColor(best, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_PNG_COMPRESSION, 3])
     return {"material": material, "coverage": best_cov}

@@ -500,8 +500,9 @@ def _knife(i: Instance):
     top = np.column_stack([L * x, W * (1 - x ** 3) * 0.5 + 0.001])
     bottom = np.column_stack([L * x[::-1], -W * 0.15 * (1 - x[::-1] ** 1.5) - 0.0005])
     blade = np.vstack([top, bottom])
-    blade_mesh = M.transform(M.extrude(blade, 0.0018), None, (H, 0, 0.0025))
-    handle = flat_bar(H, 0.022, 0.016, 0, 0.008)
+    blade_mesh = M.transform(M.extrude(blade, 0.0018), None, (H, 0, p["grip"] * 0.3))
+    g = p["grip"]
+    handle = flat_bar(H, 0.02 + 0.3 * g, g, 0, g / 2)
     return [_part(blade_mesh, i, "metal", colour=(0.78, 0.78, 0.8)), _part(handle, i, "second")]
 
 
@@ -614,8 +615,7 @@ def _brush(i: Instance):
     handle = flat_bar(L, 0.02, 0.012, 0, 0.03, corner=0.008)
     head = M.box((p["head"], 0.05, 0.022), (L + p["head"] / 2, 0, 0.03))
     bristles = M.box((p["head"] * 0.95, 0.045, 0.02), (L + p["head"] / 2, 0, 0.01))
-    parts = [_part(handle, i, "second"), _part(head, i, "second"),
-             _part(bristles, i, "plastic", colour=i.accent, texture="speckle")]
+    parts = [_part(handle, i), _part(head, i), _part(bristles, i, "plastic", colour=i.accent, texture="speckle")]
     if i.flags.get("hole"):
         parts.append(_part(hang_loop(-0.012, 0.03, 0.011, 0.004), i, "second"))
     return parts
@@ -752,7 +752,8 @@ _TYPES = [
     ObjectType("Mallet", "mallet", _mallet, {"length": (0.2, 0.28), "grip": (0.011, 0.015), "head_r": (0.025, 0.04),
                                              "head_len": (0.08, 0.12)},
                {"wood": 2, "plastic": 1}, "hammering handle_grasping pounding tool", second={"wood": 1}),
-    ObjectType("Knife", "knife", _knife, {"blade": (0.1, 0.2), "width": (0.02, 0.04), "handle": (0.09, 0.12)},
+    ObjectType("Knife", "knife", _knife, {"blade": (0.1, 0.2), "width": (0.02, 0.04), "handle": (0.09, 0.12),
+                                           "grip": (0.012, 0.028)},
                {"metal": 1}, "cutting handle_grasping scraping stirring tool", second={"plastic": 2, "wood": 1}),
     ObjectType("Spoon", "spoon", _spoon, {"handle": (0.12, 0.2), "bowl": (0.015, 0.025)},
                {"metal": 2, "wood": 2, "plastic": 1}, "stirring pouring scraping tool"),
@@ -777,7 +778,7 @@ _TYPES = [
                {"metal": 1}, "handle_grasping rolling tool"),
     ObjectType("Brush", "brush", _brush, {"handle": (0.1, 0.16), "head": (0.05, 0.08)},
                {"plastic": 1, "wood": 1}, "handle_grasping scraping tool", when={"hole": "hanging"},
-               flags={"hole": 0.5}, second={"plastic": 1, "wood": 1}),
+               flags={"hole": 0.5}),
     ObjectType("Ball", "ball", _ball, {"radius": (0.03, 0.07)}, {"plastic": 1}, "playing rolling squeezing"),
     ObjectType("Duck", "toy", _duck, {"size": (0.07, 0.11)}, {"plastic": 1}, "playing squeezing"),
     ObjectType("Block", "toy_block", _block, {"size": (0.04, 0.07), "aspect": (1.0, 2.0)},

@@ -89,9 +89,11 @@ class ViewRanges:
 
 def look_at(position: np.ndarray, target: np.ndarray, roll: float = 0.0) -> np.ndarray:
     """Camera-to-world rotation for a camera at ``position`` looking at ``target`` (z up world)."""
-    f = target - position
+    f = np.asarray(target, float) - np.asarray(position, float)
     f = f / np.linalg.norm(f)
     r = np.cross(f, np.array([0, 0, 1.0]))
+    if np.linalg.norm(r) < 1e-6:  # looking straight down or up: image "right" is world x
+        r = np.cross(f, np.array([0, -1.0, 0]))
     r /= np.linalg.norm(r)
     d = np.cross(f, r)
     rot = np.column_stack([r, d, f])

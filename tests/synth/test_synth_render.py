@@ -1,0 +1,81 @@
+"""Renderer: exact geometry of ideal depth, determinism, misregistration, shading sanity."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from affordlearn.synth import catalogue as C
+from affordlearn.synth import meshes as M
+from affordlearn.synth.catalogue import Part
+from affordlearn.synth.noise import KinectParams
+from affordlearn.synth.render import Intrinsics, look_at, render, sample_view
+
+INTR = Intrinsics(160, 120, 142.6, 142.6, 79.5, 59.5)  # a quarter-size Kinect: fast tests
+
+
+def top_down(inst, height=0.8, **changes):
+    view = sample_view(inst, np.random.default_rng(1))
+    cam = np.array([0.0, 0.0, height])
+    return replace(view, camera_position=cam.tolist(), camera_rotation=look_at(cam, np.zeros(3)).tolist(),
+                   object_rotation=np.eye(3).tolist(), object_translation=[0, 0, 0], table_size=[3.0, 3.0],
+                   table_centre=[0.0, 0.0], **changes)
+
+
+def box_part(size=(0.1, 0.1, 0.2), material="plastic"):
+    return [Part(M.box(size, (0, 0, size[2] / 2)), material, "plain", (0.8, 0.2, 0.2), (0.1, 0.1, 0.9))]
+
+
+def test_ideal_depth_is_exact_on_box_top_and_table():
+    inst = C.sample_instance("Block", np.random.default_rng(0))
+    out = render(box_part(), top_down(inst), INTR, kinect=None)
+    z = out["ideal_depth"]
+    mask = out["mask_rgb"]
+    # Box top at 0.2 m under a camera at 0.8 m; the table at 0.8 m.
+    np.testing.assert_allclose(z[60, 80], 0.6, atol=1e-5)
+    np.testing.assert_allclose(z[5, 5], 0.8, atol=1e-5)
+    # Its image: a 0.1 m square at 0.6 m is 0.1 / 0.6 * 142.6 = 23.8 px wide.
+    cols = np.flatnonzero(mask[60])
+    assert abs(len(cols) - 0.1 / 0.6 * 142.6) <= 2
+
+
+def test_render_is_deterministic():
+    inst = C.sample_instance("Mug", np.random.default_rng(4))
+    view = sample_view(inst, np.random.default_rng(5))
+    a = render(C.build_parts(inst), view, INTR)
+    b = render(C.build_parts(inst), view, INTR)
+    assert np.array_equal(a["rgb"], b["rgb"]) and np.array_equal(a["depth"], b["depth"])
+    c = render(C.build_parts(inst), replace(view, noise_seed=view.noise_seed + 1), INTR)
+    assert not np.array_equal(a["depth"], c["depth"])
+
+
+def test_depth_is_the_colour_frame_shifted_by_the_misregistration():
+    inst = C.sample_instance("Block", np.random.default_rng(0))
+    out = render(box_part(), top_down(inst, misregistration=[3, 2]), INTR, KinectParams())
+    np.testing.assert_array_equal(out["mask"][2:, 3:], out["mask_rgb"][:-2, :-3])
+    assert not out["mask"][:2].any() and not out["mask"][:, :3].any()
+
+
+def test_object_casts_a_shadow_and_lit_side_is_brighter():
+    inst = C.sample_instance("Block", np.random.default_rng(0))
+    light = np.array([1.0, 0.0, 1.0]) / np.sqrt(2)  # light from +x: shadow falls towards -x
+    view = top_down(inst, light_direction=light.tolist(), surface="paper", surface_colour=[0.8, 0.8, 0.8])
+    out = render(box_part(), view, INTR, kinect=None, colour_noise=0.0)
+    grey = out["rgb"].mean(axis=2)
+    cols = np.flatnonzero(out["mask_rgb"][60])
+    left, right = cols.min() - 6, cols.max() + 6
+    # Image x is world -x for this top-down camera (look_at: right = -x), so the shadow side is image right.
+    assert grey[60, right] < 0.8 * grey[60, left]
+
+
+def test_projector_shadow_removes_depth_beside_a_tall_object():
+    inst = C.sample_instance("Block", np.random.default_rng(0))
+    out = render(box_part((0.06, 0.06, 0.3)), top_down(inst, misregistration=[0, 0]), INTR, KinectParams())
+    d = out["depth"]
+    mask = out["mask"]
+    ring = np.zeros_like(mask)
+    rows, cols = np.nonzero(mask)
+    ring[rows.min():rows.max() + 1, max(cols.min() - 8, 0):cols.max() + 9] = True
+    ring &= ~mask
+    assert (d[ring] == 0).mean() > 0.15  # the projector, 7.5 cm beside the camera, cannot see there
+    assert (d[:20] == 0).mean() < 0.05
