@@ -261,12 +261,19 @@ def segment_object(
         if n_fp > 1:
             footprint = (fp_lab == 1 + int(np.argmax(fp_stats[1:, cv2.CC_STAT_AREA]))).astype(np.uint8)
         if table_erode_px > 0:
-            footprint = cv2.erode(footprint, _disk(2 * table_erode_px + 1))
+            footprint = cv2.erode(footprint, _disk(2 * table_erode_px + 1), borderType=cv2.BORDER_CONSTANT,
+                                  borderValue=0)
         tall = np.zeros(shape, dtype=np.uint8)
         tall[rows[strong], cols[strong]] = 1
         if registration_px > 0:
             footprint[cv2.dilate(tall, _disk(2 * registration_px + 1)) > 0] = 0
-        low = ~valid | (height_img < grow_height_m)
+        # Colour evidence lies on the table (valid and low) or in a dropout hole the image
+        # border does not cut (missing depth beyond the table's far edge is background).
+        n_miss, miss_lab, miss_stats, _ = cv2.connectedComponentsWithStats((~valid).astype(np.uint8), connectivity=8)
+        x, y, bw, bh = (miss_stats[:, i] for i in range(4))
+        inner = (x > 0) & (y > 0) & (x + bw < shape[1]) & (y + bh < shape[0])
+        inner[0] = False
+        low = (valid & (height_img < grow_height_m)) | inner[miss_lab]
         stands_out = (distance > colour_sigma) & (footprint > 0) & low
         flat |= cv2.morphologyEx(stands_out.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
     if flat.any():

@@ -24,7 +24,13 @@ def convex_hull_volume(xyz: np.ndarray, plane: np.ndarray) -> float:
     xyz = np.asarray(xyz, dtype=np.float64)
     if len(xyz) < 2:
         return 0.0
-    pts = np.concatenate([xyz, project_onto_plane(xyz, plane)])
+    # Projection is linear, so conv(P + proj P) = conv(V + proj V) for the hull vertices V of P:
+    # the second hull sees a few hundred points instead of all of them.
+    try:
+        vertices = xyz[ConvexHull(xyz).vertices]
+    except (QhullError, ValueError):
+        vertices = xyz  # flat (an object lying on the table): its points are coplanar
+    pts = np.concatenate([vertices, project_onto_plane(vertices, plane)])
     try:
         return float(ConvexHull(pts).volume)
     except (QhullError, ValueError):

@@ -1,4 +1,9 @@
-"""Single-view renderings of meshes standing on a table, by ray casting (known answers)."""
+"""Single-view renderings of meshes standing on a table, by ray casting (known answers).
+
+Used by the geometry, features and stage tests: ``render_view`` gives the object's points, the
+table plane and (optionally) a depth image of the whole scene; ``write_scene_dataset`` writes
+such scenes as a capture folder (SPEC section 3).
+"""
 
 from __future__ import annotations
 
@@ -24,7 +29,8 @@ def look_at(eye: np.ndarray, target: np.ndarray) -> np.ndarray:
     return ext
 
 
-def render_view(mesh, distance=0.7, elevation_deg=45.0, azimuth_deg=30.0, with_table=False, target_z=None):
+def render_view(mesh, distance=0.7, elevation_deg=45.0, azimuth_deg=30.0, with_table=False, target_z=None,
+                target=None):
     """Ray-cast one view of ``mesh`` (world frame, table z = 0).
 
     Returns camera-frame points of the object (n, 3), their pixels (row, col), the table plane
@@ -41,6 +47,8 @@ def render_view(mesh, distance=0.7, elevation_deg=45.0, azimuth_deg=30.0, with_t
     centre = np.asarray(bbox.get_center(), dtype=np.float64)
     if target_z is not None:
         centre[2] = target_z
+    if target is not None:
+        centre = np.asarray(target, dtype=np.float64)
     el, az = np.deg2rad(elevation_deg), np.deg2rad(azimuth_deg)
     eye = centre + distance * np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
     ext = look_at(eye, centre)
@@ -52,7 +60,7 @@ def render_view(mesh, distance=0.7, elevation_deg=45.0, azimuth_deg=30.0, with_t
     t = hit["t_hit"].numpy()
     geom = hit["geometry_ids"].numpy()
     dirs = rays.numpy()[..., 3:]
-    world = rays.numpy()[..., :3] + t[..., None] * dirs
+    world = rays.numpy()[..., :3] + np.where(np.isfinite(t), t, 0.0)[..., None] * dirs
     cam = world @ ext[:3, :3].T + ext[:3, 3]
     on_obj = np.isfinite(t) & (geom == obj_id)
     rows, cols = np.nonzero(on_obj)
@@ -101,12 +109,42 @@ def rod(radius=0.006, length=0.30):
     return mesh
 
 
-@pytest.fixture(scope="session")
-def views():
-    """name -> (xyz, pixel, plane) of each known shape."""
+def shape_views():
+    """name -> (xyz, pixel, plane, None) of each known shape."""
     return {
         "cylinder": render_view(cylinder()),
         "box": render_view(box()),
         "sphere": render_view(sphere()),
         "rod": render_view(rod(), azimuth_deg=60.0),
     }
+
+
+def scene_rgb(depth: np.ndarray, object_pixels: np.ndarray, colour=(200, 40, 30), seed=0) -> np.ndarray:
+    """A colour image for a rendered scene: blue table, coloured object, a little noise."""
+    rng = np.random.default_rng(seed)
+    rgb = np.zeros(depth.shape + (3,), np.uint8)
+    rgb[depth > 0] = (40, 70, 160)
+    rgb[object_pixels[:, 0], object_pixels[:, 1]] = colour
+    noise = rng.integers(-6, 7, size=rgb.shape)
+    return np.clip(rgb.astype(int) + noise, 0, 255).astype(np.uint8)
+
+
+def write_scene_dataset(root, scenes, affordances=("containing", "rolling")):
+    """Write ``scenes`` ({object: [(depth uint16, rgb uint8), ...]}) as a capture folder."""
+    import json
+    from pathlib import Path
+
+    import cv2
+
+    root = Path(root)
+    root.mkdir(parents=True, exist_ok=True)
+    (root / "intrinsics.json").write_text(json.dumps(intrinsics_dict()))
+    lines = ["object,category,material," + ",".join(affordances)]
+    for k, obj in enumerate(scenes):
+        lines.append(f"{obj},{obj.lower()},plastic," + ",".join(str((k + j) % 2) for j in range(len(affordances))))
+        (root / obj).mkdir(exist_ok=True)
+        for i, (depth, rgb) in enumerate(scenes[obj], start=1):
+            cv2.imwrite(str(root / obj / f"{obj}{i:03d}_depth.png"), depth)
+            cv2.imwrite(str(root / obj / f"{obj}{i:03d}_rgb.png"), cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
+    (root / "labels.csv").write_text("\n".join(lines) + "\n")
+    return root

@@ -1,0 +1,131 @@
+"""The named feature vector: group table, assembly on rendered captures, bad input."""
+
+import numpy as np
+import pytest
+
+from affordlearn.features.material import MaterialClassifier
+from affordlearn.features.vector import (
+    FeatureParams,
+    assemble_vector,
+    column_names,
+    describe_capture,
+    featurise_capture,
+    fit_codebooks,
+    group_table,
+    point_group_names,
+)
+from affordlearn.geometry.segment import segment_object
+from tests.geometry.scenes import box, cylinder, intrinsics_dict, render_view, scene_rgb, sphere
+
+PAPER_WIDTHS = {
+    "volume": 1, "shape_primitive": 3, "elongation": 2, "dimensions": 3, "intensity_grad1": 11,
+    "intensity_grad2": 11, "intensity_grad3": 11, "brightness": 11, "color_quantization": 32,
+    "color_stats": 3, "fpfh_r5cm": 40, "fpfh_r2cm": 20, "fpfh_r6cm": 40, "hog": 40, "material": 6,
+}
+# Small codebooks: three test captures have too few descriptors for the paper's 40 words.
+SMALL = FeatureParams(fpfh_words=(6, 6, 6), hog_words=6)
+
+
+def test_group_table_is_the_papers_234_columns_in_order():
+    groups = group_table(FeatureParams(), n_materials=6)
+    assert [g.name for g in groups] == list(PAPER_WIDTHS)
+    assert {g.name: g.width for g in groups} == PAPER_WIDTHS
+    assert groups[-1].stop == 234
+    assert all(a.stop == b.start for a, b in zip(groups, groups[1:]))
+    columns = column_names(groups)
+    assert len(columns) == len(set(columns)) == 234
+    assert columns[0] == "volume[0]" and columns[-1] == "material[5]" and "fpfh_r2cm[19]" in columns
+    point_based = {g.name for g in groups if g.point_based}
+    assert point_based == set(point_group_names(FeatureParams()))
+    assert "hog" not in point_based and "color_stats" not in point_based
+
+
+def test_material_group_has_one_column_per_class():
+    assert group_table(FeatureParams(), n_materials=5)[-1].width == 5
+
+
+@pytest.fixture(scope="module")
+def captures():
+    """Three rendered captures (cylinder, box, sphere) segmented like the stage does."""
+    out = []
+    for k, (mesh, colour) in enumerate([(cylinder(), (200, 40, 30)), (box(), (230, 200, 40)), (sphere(), (60, 160, 60))]):
+        _, pixel, _, depth = render_view(mesh, with_table=True)
+        rgb = scene_rgb(depth, pixel, colour, seed=k)
+        seg = segment_object(depth, intrinsics_dict(), rgb=rgb)
+        out.append((seg, rgb))
+    return out
+
+
+@pytest.fixture(scope="module")
+def material():
+    rng = np.random.default_rng(0)
+    images, labels = [], []
+    for name, base in [("metal", 180), ("plastic", 60)]:
+        for _ in range(4):
+            img = np.clip(base + rng.normal(0, 30, (64, 64, 3)), 0, 255).astype(np.uint8)
+            images.append(img)
+            labels.append(name)
+    return MaterialClassifier(n_pca=8, n_gmm=2).fit(images, labels, seed=0)
+
+
+@pytest.fixture(scope="module")
+def described(captures):
+    return [describe_capture(s.xyz, s.pixel, s.plane, rgb, s.mask, SMALL, seed=0) for s, rgb in captures]
+
+
+def test_vectors_have_group_widths_finite_values_and_known_geometry(described, material):
+    books = fit_codebooks(described, SMALL, seed=0)
+    groups = group_table(SMALL, len(material.classes_))
+    crops = [d.crop for d in described]
+    scores = material.decision_scores(crops)
+    names = {g.name: g for g in groups}
+    for desc, score, truth in zip(described, scores, ["cylinder", "box", "sphere"]):
+        x, codes = assemble_vector(desc, books, score, groups, SMALL)
+        assert x.shape == (groups[-1].stop,)
+        assert np.all(np.isfinite(x))
+        for g in groups:
+            assert x[g.start : g.stop].shape == (g.width,)
+        for g in ("intensity_grad1", "brightness", "color_quantization", "fpfh_r5cm", "hog"):
+            assert x[names[g].start : names[g].stop].sum() == pytest.approx(1.0)
+        prim = x[names["shape_primitive"].start : names["shape_primitive"].stop]
+        assert int(np.argmax(prim)) == ["cylinder", "sphere", "box"].index(truth)
+        for g in point_group_names(SMALL):
+            assert codes[g].shape == (desc.n_points,) and codes[g].dtype == np.int16
+            assert codes[g].min() >= -1 and codes[g].max() < names[g].width
+        # Points lie inside the mask, so their pixel bins are all defined.
+        assert codes["color_quantization"].min() >= 0 and codes["fpfh_r2cm"].min() >= 0
+    box_x, _ = assemble_vector(described[1], books, scores[1], groups, SMALL)
+    dims = box_x[names["dimensions"].start : names["dimensions"].stop]
+    np.testing.assert_allclose(dims, [0.15, 0.10, 0.06], atol=0.01)
+
+
+def test_same_input_gives_identical_features(captures, material):
+    seg, rgb = captures[0]
+    descs = [describe_capture(s.xyz, s.pixel, s.plane, r, s.mask, SMALL, seed=0) for s, r in captures]
+    books = fit_codebooks(descs, SMALL, seed=0)
+    a = featurise_capture(seg.xyz, seg.pixel, seg.plane, rgb, seg.mask, SMALL, books, material)
+    b = featurise_capture(seg.xyz.copy(), seg.pixel.copy(), seg.plane.copy(), rgb.copy(), seg.mask.copy(),
+                          SMALL, books, material)
+    np.testing.assert_array_equal(a[0], b[0])
+    for g in a[1]:
+        np.testing.assert_array_equal(a[1][g], b[1][g])
+    again = fit_codebooks(descs, SMALL, seed=0)
+    for name in books:
+        np.testing.assert_array_equal(books[name], again[name])
+
+
+@pytest.mark.parametrize("n_points, message", [(1, "only 1 point"), (0, "only 0 point")])
+def test_too_few_points_is_a_one_line_reason(captures, n_points, message):
+    seg, rgb = captures[0]
+    with pytest.raises(ValueError, match=message):
+        describe_capture(seg.xyz[:n_points], seg.pixel[:n_points], seg.plane, rgb, seg.mask, SMALL)
+
+
+def test_nan_points_and_bad_plane_are_reasons(captures):
+    seg, rgb = captures[0]
+    xyz = seg.xyz.copy()
+    xyz[3] = np.nan
+    with pytest.raises(ValueError, match="NaN"):
+        describe_capture(xyz, seg.pixel, seg.plane, rgb, seg.mask, SMALL)
+    with pytest.raises(ValueError, match="plane"):
+        describe_capture(seg.xyz, seg.pixel, np.array([0.0, 0, 0, 1]), rgb, seg.mask, SMALL)

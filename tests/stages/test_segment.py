@@ -1,0 +1,98 @@
+"""The segment stage on a rendered capture folder (with bad captures) and on real Kinect data."""
+
+import csv
+import json
+
+import cv2
+import numpy as np
+import pytest
+
+from affordlearn.stages import ingest, segment
+from tests.conftest import DOA, need_shared
+from tests.geometry.scenes import box, cylinder, render_view, scene_rgb, write_scene_dataset
+
+
+def rendered_dataset(root):
+    scenes = {}
+    for name, mesh, colour in [("Cyl", cylinder(), (200, 40, 30)), ("Box", box(), (230, 200, 40))]:
+        views = []
+        for az in (30.0, 75.0):
+            _, pixel, _, depth = render_view(mesh, with_table=True, azimuth_deg=az)
+            views.append((depth, scene_rgb(depth, pixel, colour)))
+        scenes[name] = views
+    _, _, _, table = render_view(box(0.001, 0.001, 0.001, 0), with_table=True, target_z=0.0)
+    scenes["Empty"] = [(table, scene_rgb(table, np.zeros((0, 2), int)))]
+    blank = np.zeros_like(table)
+    scenes["Blank"] = [(blank, scene_rgb(blank, np.zeros((0, 2), int)))]
+    return write_scene_dataset(root, scenes)
+
+
+@pytest.fixture(scope="module")
+def segmented(tmp_path_factory):
+    from hydra import compose, initialize_config_dir
+
+    from affordlearn.stages._common import CONF_DIR
+
+    tmp = tmp_path_factory.mktemp("segment")
+    data = rendered_dataset(tmp / "data")
+    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
+        cfg = compose("extract", overrides=[f"outputs_root={tmp / 'out'}", f"captures={data}", "n_jobs=1"])
+    ing = ingest.run(cfg)
+    seg = segment.run(cfg)
+    return cfg, ing, seg
+
+
+def test_writes_cloud_mask_plane_per_capture_and_skips_bad_ones(segmented):
+    _, _, seg = segmented
+    with open(seg.path / "segments.csv") as f:
+        rows = {r["capture"]: r for r in csv.DictReader(f)}
+    assert set(rows) == {"Cyl001", "Cyl002", "Box001", "Box002"}
+    for name in rows:
+        with np.load(seg.path / "points" / f"{name}.npz", allow_pickle=False) as d:
+            xyz, pixel, plane = d["xyz"], d["pixel"], d["plane"]
+        assert xyz.dtype == np.float32 and pixel.dtype == np.int32 and plane.shape == (4,)
+        assert plane[3] > 0 and np.linalg.norm(plane[:3]) == pytest.approx(1.0)
+        mask = cv2.imread(str(seg.path / "masks" / f"{name}.png"), cv2.IMREAD_UNCHANGED)
+        assert mask.dtype == np.uint8 and set(np.unique(mask)) <= {0, 255}
+        assert np.all(mask[pixel[:, 0], pixel[:, 1]] == 255)
+        header = (seg.path / "clouds" / f"{name}.ply").read_bytes()[:200]
+        assert f"element vertex {len(xyz)}".encode() in header
+    assert float(rows["Box001"]["box_long"]) == pytest.approx(0.15, abs=0.01)
+    skipped = {s["item"]: s["reason"] for s in seg.manifest["skipped"]["items"]}
+    assert "Empty001" in skipped and "no object above the table plane" in skipped["Empty001"]
+    assert "Blank001" in skipped  # all depth missing: ingest or segment gives the reason
+    assert all("\n" not in r for r in skipped.values())
+    assert (seg.path / "contact_sheet.png").is_file()
+
+
+def test_rerun_reuses_the_artifact(segmented):
+    cfg, _, seg = segmented
+    again = segment.run(cfg)
+    assert again.key == seg.key and again.manifest["timings"] == seg.manifest["timings"]
+
+
+def test_nan_intrinsics_is_a_one_line_error(tmp_path, compose_cfg):
+    from affordlearn.errors import AffordlearnError
+
+    data = rendered_dataset(tmp_path / "data")
+    k = json.loads((data / "intrinsics.json").read_text())
+    k["fx"] = float("nan")
+    (data / "intrinsics.json").write_text(json.dumps(k))
+    cfg = compose_cfg("extract", [f"outputs_root={tmp_path / 'out'}", f"captures={data}", "n_jobs=1"])
+    with pytest.raises(AffordlearnError) as err:
+        ingest.run(cfg)
+        segment.run(cfg)
+    assert "intrinsics.json" in str(err.value) and "\n" not in str(err.value)
+
+
+@pytest.mark.slow
+@pytest.mark.shared
+def test_real_kinect_captures_yield_tool_sized_objects(tmp_path, compose_cfg):
+    data = need_shared(DOA)
+    cfg = compose_cfg("extract", [f"outputs_root={tmp_path}", f"captures={data}", "n_jobs=2"])
+    ingest.run(cfg)
+    seg = segment.run(cfg)
+    with open(seg.path / "segments.csv") as f:
+        longest = np.array([float(r["box_long"]) for r in csv.DictReader(f)])
+    ok = ((longest >= 0.05) & (longest <= 0.60)).sum()
+    assert ok >= 0.95 * 142, f"{ok}/142 captures with an object 5-60 cm long"
