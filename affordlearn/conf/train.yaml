@@ -3,7 +3,7 @@
 # features artifact's labels.csv. `affordance` is deliberately absent from this defaults list.
 defaults:
   - base
-  - model: lmca
+  - lmca: default
   - split: default
   - _self_
   - override hydra/job_logging: none

@@ -55,7 +55,7 @@ def knn_vote_share(sqdist: np.ndarray, y_train: np.ndarray, k: int) -> np.ndarra
     return np.asarray(y_train, dtype=float)[nearest].mean(axis=1)
 
 
-def _squared_distances(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+def squared_distances(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     sq = (A * A).sum(1)[:, None] + (B * B).sum(1)[None, :] - 2.0 * A @ B.T
     return np.maximum(sq, 0.0)
 
@@ -104,7 +104,7 @@ def predictions_over_pca_grid(
 
     if 0 in ps:
         if method == "knn":
-            full = predict(None, _squared_distances(X_query, X_train))
+            full = predict(None, squared_distances(X_query, X_train))
         else:
             full = predict(X_train @ X_train.T, X_query @ X_train.T)
         out[[i for i, p in enumerate(ps) if p == 0]] = full

@@ -12,7 +12,7 @@ from typing import Any, Mapping
 import numpy as np
 from sklearn.preprocessing import StandardScaler
 
-from affordlearn.evaluation.baselines import cross_validated_baseline, pca_grid
+from affordlearn.evaluation.baselines import cross_validated_baseline, knn_vote_share, pca_grid, squared_distances
 from affordlearn.evaluation.metrics import binary_scores
 from affordlearn.evaluation.splits import folds_to_indices
 
@@ -164,3 +164,27 @@ def baseline_split(
         "y_pred": result.y_pred,
         "scores": binary_scores(y[~train_mask], result.y_pred),
     }
+
+
+def lmca_vote_share(
+    X_train: np.ndarray,
+    y_train: np.ndarray,
+    X_new: np.ndarray,
+    L: np.ndarray,
+    scaler_mean: np.ndarray,
+    scaler_scale: np.ndarray,
+    n_neighbors: int,
+) -> np.ndarray:
+    """Share of the k nearest training captures, in one split's learnt space, that are positive.
+
+    The training captures and the new ones are standardised with that split's scaler and
+    projected by its L; the classifier of the paper is the majority of these k votes.
+
+    Returns
+    -------
+    share : ndarray of shape (n_new,), in [0, 1]
+    """
+    scale = np.where(np.asarray(scaler_scale) == 0.0, 1.0, scaler_scale)
+    Z_train = ((X_train - scaler_mean) / scale) @ np.asarray(L).T
+    Z_new = ((X_new - scaler_mean) / scale) @ np.asarray(L).T
+    return knn_vote_share(squared_distances(Z_new, Z_train), y_train, n_neighbors)

@@ -95,7 +95,7 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
         raise AffordlearnError(f"{train.path}: affordance '{chosen}' was not trained; trained: {', '.join(trained)}")
     affordances = [chosen] if chosen is not None else trained
     params = OmegaConf.to_container(cfg.evaluate, resolve=True)
-    model = dict(train.config["model"])
+    model = dict(train.config["lmca"])
     ablation = bool(cfg.get("ablation", False))
     config = {"evaluate": params, "ablation": ablation, "affordances": affordances}
 

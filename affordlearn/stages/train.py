@@ -196,9 +196,9 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
     labels_path = features.path / "labels.csv"
     affordances = selected_affordances(cfg, labels, labels_path)
     groups = split_groups(cfg, labels, labels_path)
-    model = OmegaConf.to_container(cfg.model, resolve=True)
+    model = OmegaConf.to_container(cfg.lmca, resolve=True)
     split_cfg = OmegaConf.to_container(cfg.split, resolve=True)
-    config = {"model": model, "split": split_cfg, "seed": int(cfg.seed), "affordances": affordances}
+    config = {"lmca": model, "split": split_cfg, "seed": int(cfg.seed), "affordances": affordances}
 
     def build(out: artifacts.Staging) -> None:
         started = time.perf_counter()

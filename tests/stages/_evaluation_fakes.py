@@ -23,7 +23,7 @@ STIRRING = set(range(0, 24, 3))           # 8 objects
 POURING = set(range(0, 24, 2))            # 12 objects
 SPRAYING = {5}
 
-FAST = ["split.n_splits=3", "model.cs=[1.0]", "model.lams=[0.01,0.3]", "model.max_iter=80", "n_jobs=1"]
+FAST = ["split.n_splits=3", "lmca.cs=[1.0]", "lmca.lams=[0.01,0.3]", "lmca.max_iter=80", "n_jobs=1"]
 
 
 def dataset(seed: int = 0):

@@ -1,5 +1,5 @@
 # LMCA-R (SPEC section 5; paper eq. 1): projection to d dims, k target neighbours, kNN with the same k.
-name: lmca
+# (Group `lmca/`, not `model/`: `model=` is predict's train-artifact argument.)
 n_components: 3          # d: the paper projects 234 -> 3 dims
 n_neighbors: 3           # k: target neighbours and the classifier's k
 max_iter: 300

@@ -1,0 +1,110 @@
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import _evaluation_fakes as fakes  # noqa: E402
+
+from affordlearn import artifacts  # noqa: E402
+from affordlearn.errors import AffordlearnError  # noqa: E402
+from affordlearn.evaluation.protocol import lmca_vote_share  # noqa: E402
+from affordlearn.stages import predict, train  # noqa: E402
+
+
+def test_vote_share_known_answer():
+    X_train = np.array([[0.0, 0.0], [0.1, 0.0], [0.2, 0.0], [5.0, 0.0], [5.1, 0.0], [5.2, 0.0]])
+    y_train = np.array([1, 1, 0, 0, 0, 0])
+    L = np.array([[1.0, 0.0]])  # keeps the first coordinate only
+    X_new = np.array([[0.05, 99.0], [5.05, -99.0]])  # the second coordinate is ignored by L
+    share = lmca_vote_share(X_train, y_train, X_new, L, np.zeros(2), np.ones(2), 3)
+    assert share.tolist() == pytest.approx([2 / 3, 0.0])
+    # the scaler is applied before L: scaling the first axis by 10 changes nothing here
+    share_scaled = lmca_vote_share(X_train * [10, 1], y_train, X_new * [10, 1], L, np.zeros(2), [10.0, 1.0], 3)
+    assert share_scaled.tolist() == pytest.approx(share.tolist())
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    outputs = tmp_path_factory.mktemp("outputs")
+    features = fakes.make_features_artifact(outputs)
+    art = train.run(fakes.compose("train", outputs, fakes.FAST))
+    return outputs, features, art
+
+
+def _new_features(outputs: Path, objects: list[int]) -> artifacts.Artifact:
+    """Fresh views (new noise) of known objects, as extract would write them."""
+    X, _, captures, labels = fakes.dataset()
+    rng = np.random.default_rng(42)
+    rows = [i for i, obj in enumerate(labels["object"]) if int(obj[3:]) in objects and captures[i].endswith("001")]
+    X_new = X[rows] + 0.1 * rng.normal(size=(len(rows), X.shape[1]))
+    names = np.array([f"New{int(labels['object'][i][3:]):02d}" for i in rows])
+    with np.load(next(outputs.glob("features/*/features.npz"))) as npz:
+        columns = npz["columns"]
+
+    def build(out):
+        np.savez(out.dir / "features.npz", X=X_new, captures=names, columns=columns)
+        pd.DataFrame({"capture": names, "object": names}).to_csv(out.dir / "labels.csv", index=False)
+
+    return artifacts.produce({"outputs_root": str(outputs)}, "features", config={"new": objects}, build=build)
+
+
+def test_predict_votes_with_every_split(trained, tmp_path, monkeypatch):
+    outputs, features, art = trained
+    new_objects = [0, 1, 2, 6]  # 0, 6: stirring and pouring; 1: neither; 2: pouring only
+    new = _new_features(outputs, new_objects)
+    calls = []
+
+    def fake_extract(cfg):
+        calls.append(cfg)
+        return new
+
+    from affordlearn.stages import extract
+    monkeypatch.setattr(extract, "run", fake_extract)
+    captures = tmp_path / "captures"
+    captures.mkdir()
+    result = predict.run(fakes.compose("predict", outputs, [f"model={art.key}", f"captures={captures}"]))
+    # extract was asked to reuse the model's codebooks and material model, without labels
+    assert calls[0].features.reuse_models_from == features.key
+    assert calls[0].ingest.require_labels is False
+    assert calls[0].captures == str(captures.resolve())
+
+    per_capture = json.loads((result.path / "predictions.json").read_text())
+    assert per_capture["New00"]["affordances"] == ["stirring", "pouring"]
+    assert per_capture["New01"]["affordances"] == []
+    assert per_capture["New02"]["affordances"] == ["pouring"]
+    assert per_capture["New06"]["affordances"] == ["stirring", "pouring"]
+    long = pd.read_csv(result.path / "predictions.csv")
+    assert set(long["affordance"]) == {"stirring", "pouring"}
+    assert (long["n_models"] == 3).all() and long["vote_share"].between(0, 1).all()
+    skipped = {s["item"] for s in result.manifest["skipped"]["items"]}
+    assert skipped == {"spraying", "eating_from"}
+    wide = pd.read_csv(result.path / "affordances.csv").set_index("capture")
+    assert wide.loc["New02", "predicted"] == "pouring"
+
+    # a train artifact folder works as model= too and lands on the same artifact
+    again = predict.run(fakes.compose("predict", outputs, [f"model={art.path}", f"captures={captures}"]))
+    assert again.key == result.key
+
+
+def test_predict_bad_input(trained, tmp_path):
+    outputs, _, art = trained
+    with pytest.raises(AffordlearnError, match="captures="):
+        predict.run(fakes.compose("predict", outputs, [f"model={art.key}"]))
+    with pytest.raises(AffordlearnError, match="no complete train artifact with key nope"):
+        predict.run(fakes.compose("predict", outputs, ["model=nope", f"captures={tmp_path}"]))
+    with pytest.raises(AffordlearnError, match="not a complete train artifact"):
+        predict.run(fakes.compose("predict", outputs, [f"model={tmp_path}", f"captures={tmp_path}"]))
+
+
+def test_extract_config_copies_the_trained_feature_settings(trained, tmp_path):
+    outputs, features, _ = trained
+    cfg = fakes.compose("predict", outputs, [f"captures={tmp_path}"])
+    ext = predict.extract_config(cfg, features)
+    assert ext.features.reuse_models_from == features.key
+    assert ext.seed == 0 and ext.outputs_root == str(outputs)
