@@ -79,7 +79,7 @@ def render_capture(job: CaptureJob, root: str, s: dict) -> dict:
     folder.mkdir(parents=True, exist_ok=True)
     _write_rgb(folder / _rgb_name(job.capture, s), out["rgb"], s)
     depth_mm = to_millimetres(out["depth"])
-    cv2.imwrite(str(folder / f"{job.capture}_depth.png"), depth_mm, [cv2.IMWRITE_PNG_COMPRESSION, 3])
+    cv2.imwrite(str(folder / f"{job.capture}_depth.png"), depth_mm, [cv2.IMWRITE_PNG_COMPRESSION, 1])
     mask_name = f"{job.capture}_mask.png"
     cv2.imwrite(str(Path(root) / "truth" / mask_name), out["mask"].astype(np.uint8) * 255)
     mask = out["mask"]

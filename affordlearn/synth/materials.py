@@ -168,15 +168,18 @@ def _smooth_noise(shape: tuple[int, int], cell_px: float, rng: np.random.Generat
 
 
 def surface_texture(surface: str, colour, shape: tuple[int, int], px_per_m: float,
-                    rng: np.random.Generator) -> np.ndarray:
+                    rng: np.random.Generator, origin: tuple[int, int] = (0, 0)) -> np.ndarray:
     """Albedo image (h x w x 3, float32) of a table top; pixel (row, col) = world (y, x) * px_per_m.
+
+    ``origin`` is the (row, col) of the image's first pixel in table-texture pixels, so a window
+    of the table (the part the camera sees) can be made alone, with planks and tiles in place.
 
     Table tops cover many pixels, so their patterns are images made from upsampled random
     lattices (fast) and looked up by world position, not evaluated point by point.
     """
     h, w = shape
     colour = np.asarray(colour, np.float32)
-    yy, xx = np.mgrid[0:h, 0:w].astype(np.float32) / px_per_m
+    yy, xx = np.mgrid[origin[0]:origin[0] + h, origin[1]:origin[1] + w].astype(np.float32) / px_per_m
     if surface == "cloth":
         folds = _smooth_noise(shape, 0.25 * px_per_m, rng)
         fibre = _smooth_noise(shape, 1.5, rng)

@@ -38,16 +38,16 @@ class KinectParams:
 
 def axial_sigma(z: np.ndarray, theta: np.ndarray) -> np.ndarray:
     """Axial (depth) noise standard deviation in metres (Nguyen et al. 2012, eq. 2-3)."""
-    z = np.asarray(z, float)
-    theta = np.minimum(np.asarray(theta, float), np.deg2rad(89.0))
+    z = np.asarray(z)
+    theta = np.minimum(np.asarray(theta), np.float32(np.deg2rad(89.0)))
     angle = 0.0001 / np.sqrt(np.maximum(z, 1e-3)) * theta**2 / (np.pi / 2 - theta) ** 2
     return 0.0012 + 0.0019 * (z - 0.4) ** 2 + angle
 
 
 def lateral_sigma_px(theta: np.ndarray) -> np.ndarray:
     """Lateral noise standard deviation in pixels (Nguyen et al. 2012, eq. 4)."""
-    theta = np.minimum(np.asarray(theta, float), np.deg2rad(89.0))
-    return 0.8 + 0.035 * theta / (np.pi / 2 - theta)
+    theta = np.minimum(np.asarray(theta), np.float32(np.deg2rad(89.0)))
+    return 0.8 + 0.035 * theta / (np.float32(np.pi / 2) - theta)
 
 
 def quantise_disparity(z: np.ndarray, params: KinectParams) -> np.ndarray:
@@ -109,33 +109,38 @@ def kinect_depth(z: np.ndarray, theta: np.ndarray, dropout: np.ndarray, see_thro
     hit = z > 0
 
     # Material dropout: patches, not salt and pepper (the pattern is lost over whole areas).
+    # The random fields are always drawn, so the noise stream does not depend on the materials.
     field = blob_field((h, w), params.blob_scale_px, rng)
-    lossy = hit & (dropout > 0)
-    lost = fraction_mask(field, lossy, dropout)
-    through_region = hit & (see_through > 0) & ~lost
-    rel = np.where(dropout < 1, see_through / np.maximum(1 - dropout, 1e-6), 0)
     field2 = blob_field((h, w), params.blob_scale_px, rng)
-    through = fraction_mask(field2, through_region, np.clip(rel, 0, 1)) & (z_behind > 0)
-    depth = np.where(through, z_behind, z)
-    depth = np.where(lost | shadowed, 0.0, depth)
+    depth = z.astype(np.float32, copy=True)
+    lossy = hit & (dropout > 0)
+    if lossy.any():
+        lost = fraction_mask(field, lossy, dropout)
+        through_region = lossy & (see_through > 0) & ~lost
+        rel = np.where(dropout < 1, see_through / np.maximum(1 - dropout, 1e-6), 0)
+        through = fraction_mask(field2, through_region, np.clip(rel, 0, 1)) & (z_behind > 0)
+        depth[through] = z_behind[through]
+        depth[lost] = 0.0
+    depth[shadowed] = 0.0
 
     # Grazing angles: the projected dots smear out and the matcher gives up.
     t0, t1 = np.deg2rad(params.grazing_start_deg), np.deg2rad(params.grazing_full_deg)
     p_graze = np.clip((theta - t0) / (t1 - t0), 0, 1)
-    depth = np.where(rng.random((h, w)) < p_graze + params.speckle_dropout, 0.0, depth)
+    depth[rng.random((h, w), dtype=np.float32) < p_graze + params.speckle_dropout] = 0.0
 
     # Lateral noise: each pixel reports the depth of a pixel a random offset away.
     sigma_l = lateral_sigma_px(theta)
-    dy = np.rint(rng.normal(0, 1, (h, w)) * sigma_l).astype(np.int64)
-    dx = np.rint(rng.normal(0, 1, (h, w)) * sigma_l).astype(np.int64)
-    rows = np.clip(np.arange(h)[:, None] + dy, 0, h - 1)
-    cols = np.clip(np.arange(w)[None, :] + dx, 0, w - 1)
-    depth = depth[rows, cols]
-    theta = theta[rows, cols]
+    dy = np.rint(rng.standard_normal((h, w), dtype=np.float32) * sigma_l).astype(np.int32)
+    dx = np.rint(rng.standard_normal((h, w), dtype=np.float32) * sigma_l).astype(np.int32)
+    rows = np.clip(np.arange(h, dtype=np.int32)[:, None] + dy, 0, h - 1)
+    cols = np.clip(np.arange(w, dtype=np.int32)[None, :] + dx, 0, w - 1)
+    flat = rows * w + cols
+    depth = depth.ravel()[flat]
+    theta = theta.ravel()[flat]
 
     # Axial noise, then the 1/8-pixel disparity steps and the working range.
-    noisy = depth + rng.normal(0, 1, (h, w)) * axial_sigma(depth, theta)
-    noisy = np.where(depth > 0, noisy, 0.0)
+    noisy = depth + rng.standard_normal((h, w), dtype=np.float32) * axial_sigma(depth, theta)
+    noisy[depth <= 0] = 0.0
     noisy = quantise_disparity(noisy, params)
     noisy[(noisy < params.z_min_m) | (noisy > params.z_max_m)] = 0.0
     return noisy

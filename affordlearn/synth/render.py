@@ -12,6 +12,7 @@ and Fresnel reflection for glass) and turns the ideal depth into Kinect depth
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
+from functools import lru_cache
 
 import cv2
 import numpy as np
@@ -76,7 +77,7 @@ class View:
 class ViewRanges:
     """Ranges views are sampled from (config group synth/, key ``view``)."""
 
-    distance_m: tuple = (0.55, 0.95)
+    distance_m: tuple = (0.5, 0.9)
     elevation_deg: tuple = (35.0, 65.0)
     roll_deg: float = 3.0
     target_jitter_m: float = 0.02
@@ -291,6 +292,28 @@ class _Look:
     material: np.ndarray
 
 
+@dataclass(frozen=True)
+class _TableTexture:
+    image: np.ndarray
+    origin: tuple  # (row, col) of image[0, 0] in table-texture pixels
+
+
+def _table_texture(view: View, table_points: np.ndarray) -> _TableTexture:
+    """The table's albedo over the window the camera sees (plus a margin for glass refraction)."""
+    rng = np.random.default_rng([view.noise_seed, 1])
+    size = (int(view.table_size[1] * TABLE_PX_PER_M), int(view.table_size[0] * TABLE_PX_PER_M))
+    if len(table_points) == 0:
+        return _TableTexture(np.zeros((2, 2, 3), np.float32), (0, 0))
+    corner = np.asarray(view.table_centre) - np.asarray(view.table_size) / 2
+    rc = (table_points[:, 1::-1] - corner[::-1]) * TABLE_PX_PER_M
+    margin = 40
+    r0, c0 = (np.maximum(np.floor(rc.min(axis=0)) - margin, 0)).astype(int)
+    r1, c1 = np.minimum(np.ceil(rc.max(axis=0)) + margin, size).astype(int)
+    shape = (max(int(r1 - r0), 2), max(int(c1 - c0), 2))
+    image = surface_texture(view.surface, view.surface_colour, shape, TABLE_PX_PER_M, rng, (int(r0), int(c0)))
+    return _TableTexture(image, (int(r0), int(c0)))
+
+
 def _look(geom: _ObjectGeometry | None, view: View, gid, prim, points, table_tex) -> _Look:
     n = len(gid)
     f32 = np.float32
@@ -299,7 +322,8 @@ def _look(geom: _ObjectGeometry | None, view: View, gid, prim, points, table_tex
     on_table = np.flatnonzero(gid == TABLE)
     if len(on_table):
         xy = points[on_table, :2] - (np.asarray(view.table_centre) - np.asarray(view.table_size) / 2)
-        lk.albedo[on_table] = _lookup(table_tex, xy[:, 1] * TABLE_PX_PER_M, xy[:, 0] * TABLE_PX_PER_M)
+        lk.albedo[on_table] = _lookup(table_tex.image, xy[:, 1] * TABLE_PX_PER_M - table_tex.origin[0],
+                                      xy[:, 0] * TABLE_PX_PER_M - table_tex.origin[1])
         glossy = view.surface in ("laminate", "tiles")
         lk.spec[on_table] = 0.15 if glossy else 0.03
         lk.shin[on_table] = 30 if glossy else 6
@@ -370,15 +394,24 @@ def _glass(scene_bg, view, origins, unit_dir, normals, lk: _Look, lit, table_tex
     return colour, z_behind
 
 
+_GAMMA_LUT = (np.linspace(0, 1, 4096, dtype=np.float32) ** np.float32(1 / 2.2)).astype(np.float32)
+
+
+@lru_cache(maxsize=8)
+def _vignette(h: int, w: int) -> np.ndarray:
+    yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
+    r2 = ((xx - w / 2) ** 2 + (yy - h / 2) ** 2) / ((w / 2) ** 2 + (h / 2) ** 2)
+    return (1 - 0.25 * r2).astype(np.float32)
+
+
 def _finish_colour(colour: np.ndarray, view: View, rng: np.random.Generator, blur_sigma: float,
                    colour_noise: float) -> np.ndarray:
     """Exposure, white balance, vignetting, gamma, optical blur and sensor noise -> uint8 RGB."""
     h, w = colour.shape[:2]
     gain = np.float32(view.exposure) * np.asarray(view.white_balance, np.float32)
-    yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
-    r2 = ((xx - w / 2) ** 2 + (yy - h / 2) ** 2) / ((w / 2) ** 2 + (h / 2) ** 2)
-    img = colour * gain[None, None, :] * (1 - 0.25 * r2)[..., None]
-    img = np.clip(img, 0, 1) ** np.float32(1 / 2.2)
+    img = colour * gain[None, None, :] * _vignette(h, w)[..., None]
+    # Gamma through a lookup table: a power over every pixel is the slowest step otherwise.
+    img = _GAMMA_LUT[np.clip(img * (len(_GAMMA_LUT) - 1), 0, len(_GAMMA_LUT) - 1).astype(np.int32)]
     if blur_sigma > 0:
         img = cv2.GaussianBlur(img, (0, 0), blur_sigma)
     img += rng.standard_normal(img.shape, dtype=np.float32) * np.float32(colour_noise)
@@ -422,9 +455,7 @@ def render(parts: list[Part] | None, view: View, intr: Intrinsics, kinect: Kinec
         normals[on_obj] = _smooth_normals(geom, pr[on_obj], uv[idx][on_obj], normals[on_obj])
     normals = np.where((_dot(normals, unit) > 0)[:, None], -normals, normals)
 
-    tex_rng = np.random.default_rng([view.noise_seed, 1])
-    tex_shape = (int(view.table_size[1] * TABLE_PX_PER_M), int(view.table_size[0] * TABLE_PX_PER_M))
-    table_tex = surface_texture(view.surface, view.surface_colour, tex_shape, TABLE_PX_PER_M, tex_rng)
+    table_tex = _table_texture(view, pts[g == TABLE])
     lk = _look(geom, view, g, pr, pts, table_tex)
 
     light = np.asarray(view.light_direction, np.float32)

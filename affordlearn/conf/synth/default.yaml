@@ -28,7 +28,7 @@ kinect:                      # sensor model (Nguyen, Izadi and Lovell 2012; stru
   speckle_dropout: 0.0005
   blob_scale_px: 9.0
 view:                        # how captures vary
-  distance_m: [0.55, 0.95]   # camera to object
+  distance_m: [0.5, 0.9]     # camera to object
   elevation_deg: [35.0, 65.0]
   roll_deg: 3.0
   target_jitter_m: 0.02
