@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 
 from affordlearn import artifacts
 from affordlearn.capture.io import read_rgb
@@ -188,7 +188,8 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
             out.note("models", f"codebooks and material model reused from features artifact {reused.key}")
         else:
             books = fit_codebooks(descs, params, seed)
-            material = MaterialClassifier().fit_folder(folder, seed, embedder=embedder)
+            settings = OmegaConf.to_container(cfg.features.material.classifier, resolve=True)
+            material = MaterialClassifier(**settings).fit_folder(folder, seed, embedder=embedder)
             for item, why in material.skipped_:
                 log.warning("material image skipped: %s: %s", item, why)
             models = FeatureModels(books, material, embedder, reason)

@@ -19,6 +19,11 @@ crop_pad: 0.1                # image crop margin (material classifier, CNN, HoG 
 min_points: 10               # objects with fewer points are skipped
 material:
   folder: null               # material image folder (class = subfolder); null = the latest synth artifact's materials/
+  classifier:                # MaterialClassifier settings (affordlearn/features/material.py)
+    n_pca: 64                # PCA dimension of dense RootSIFT
+    n_gmm: 32                # GMM components of the Fisher vector
+    svm_c: 1.0
+    max_descriptors: 50000   # SIFT descriptors subsampled (seeded) to fit PCA and the GMM
 cnn:
   model: models/mobilenetv2-12-int8.onnx   # without the file: no cnn.npz, material classifier on the Fisher vector alone
 reuse_models_from: null      # a features artifact key: load its codebooks and material model instead of fitting
