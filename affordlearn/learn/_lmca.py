@@ -34,6 +34,11 @@ from affordlearn.learn._solver import (
 _PCA_SEED = 0
 
 
+def label_text(label):
+    """A class label as the user wrote it (``1``, ``'stir'``), not ``np.int64(1)``."""
+    return repr(label.item() if isinstance(label, np.generic) else label)
+
+
 def encode_labels(y, n_neighbors):
     """Integer-encode `y` and check every class can have `n_neighbors` targets.
 
@@ -60,13 +65,13 @@ def encode_labels(y, n_neighbors):
     classes, y_index = np.unique(y, return_inverse=True)
     if classes.size < 2:
         raise ValueError(
-            f"LMCA needs at least two classes to pull and push; y has only one class ({classes[0]!r})"
+            f"LMCA needs at least two classes to pull and push; y has only one class ({label_text(classes[0])})"
         )
     counts = np.bincount(y_index)
     smallest = int(np.argmin(counts))
     if counts[smallest] < n_neighbors + 1:
         raise ValueError(
-            f"class {classes[smallest]!r} has {counts[smallest]} samples; "
+            f"class {label_text(classes[smallest])} has {counts[smallest]} samples; "
             f"n_neighbors={n_neighbors} target neighbours need at least {n_neighbors + 1} per class"
         )
     return classes, y_index

@@ -15,6 +15,7 @@ from affordlearn.learn._lmca import (
     check_not_constant,
     encode_labels,
     knn_vote_share,
+    label_text,
     sort_by_class,
 )
 from affordlearn.learn._objective import TripletProblem
@@ -123,16 +124,22 @@ class LMCACV(ClassifierMixin, BaseEstimator):
     The chosen pair is refitted on all the data along the same path, and that
     solution starts the final :class:`LMCAClassifier` (``best_estimator_``).
 
-    Default grids: inputs are standardised, so the smooth objective at N ~ 200 is
-    of order 10^4 at the start and its column gradients at the optimum are of
-    order 10-100; ``lams`` spans no penalty to a penalty that removes most
-    columns, and ``cs`` spans pull-dominated to push-dominated.
+    Default grids. What sets the sparsity is mainly ``lam / c``: the push term
+    sums ``w_i h(.)`` over ``N k N_other`` triples (tens of thousands at N ~ 150-190,
+    the inner folds of a 70/30 split of ~266 captures), so on standardised inputs
+    the column gradients at a solution are of order 10^2-10^4 per unit of ``c``.
+    ``lams = (10, 100, 1000, 10000)`` with ``cs = (0.1, 1, 10)`` covers ``lam / c``
+    from 1 (nearly every column kept) to 10^5 (every column removed) in decades,
+    while ``c`` also moves the pull/push balance. ``lam = 0`` is left out: with
+    N < D the unpenalised objective has no minimiser (it tends to 0 as the map
+    overfits), so that solve always runs to ``max_iter``; ``lam = 10`` is already
+    close to it.
 
     Parameters
     ----------
     cs : sequence of float, default=(0.1, 1.0, 10.0)
         Push weights to try.
-    lams : sequence of float, default=(0.0, 0.1, 1.0, 10.0)
+    lams : sequence of float, default=(10.0, 100.0, 1000.0, 10000.0)
         Penalty weights to try.
     cv : int or cross-validation splitter, default=5
         An int means ``StratifiedKFold(cv, shuffle=True, random_state=random_state)``.
@@ -171,7 +178,7 @@ class LMCACV(ClassifierMixin, BaseEstimator):
     def __init__(
         self,
         cs=(0.1, 1.0, 10.0),
-        lams=(0.0, 0.1, 1.0, 10.0),
+        lams=(10.0, 100.0, 1000.0, 10000.0),
         cv=5,
         n_components=3,
         n_neighbors=3,
@@ -221,7 +228,7 @@ class LMCACV(ClassifierMixin, BaseEstimator):
             if counts.min() < self.n_neighbors + 1:
                 raise ValueError(
                     f"cross-validation fold {number} trains on {counts.min()} samples of class "
-                    f"{classes[np.argmin(counts)]!r}; n_neighbors={self.n_neighbors} needs at least "
+                    f"{label_text(classes[np.argmin(counts)])}; n_neighbors={self.n_neighbors} needs at least "
                     f"{self.n_neighbors + 1}: use fewer folds or more samples"
                 )
         fold_f1 = np.empty((cs.size, lams.size, len(folds)))
