@@ -110,7 +110,13 @@ def main() -> int:
           f"({counts['cv_grid']} grid points x {counts['cv_folds']} folds each): {t1 - t0:.1f} s "
           f"(mean {train_t['per_fit_mean']:.3f} s per LMCACV job, {args.n_jobs} workers)")
     print(f"evaluate: baselines {eval_t['baselines']:.1f} s, ablation {eval_t['ablation']:.1f} s, total {t2 - t1:.1f} s")
-    print(f"train + evaluate: {t2 - t0:.1f} s (target <= 600 s on 2 cores)")
+    cpu_train = train_t["cpu_in_jobs"]
+    cpu_eval = sum(eval_t["cpu_in_jobs_by_method"].values())
+    print(f"CPU seconds inside the jobs: train {cpu_train:.0f}, evaluate baselines {cpu_eval:.0f} "
+          f"({eval_t['cpu_in_jobs_by_method']}); on 2 otherwise idle cores that is about "
+          f"{(cpu_train + cpu_eval) / 2:.0f} s of wall time")
+    load = os.getloadavg()[0]
+    print(f"train + evaluate: {t2 - t0:.1f} s wall (target <= 600 s on 2 cores; load average now {load:.1f})")
     print((evaluated.path / "table1.md").read_text())
     if tmp is not None:
         tmp.cleanup()

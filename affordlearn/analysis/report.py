@@ -145,7 +145,7 @@ table{border-collapse:collapse;margin:.6em 0 1.2em;font-size:.86em}
 th,td{border:1px solid #ccc;padding:.25em .55em;vertical-align:top} thead th{background:#eef1f5}
 tbody tr:nth-child(even){background:#f7f7f7}
 figure{margin:1em 0} figure img{max-width:100%;border:1px solid #ddd} figcaption{font-size:.85em;color:#555}
-pre{background:#f5f5f5;padding:.6em;overflow-x:auto;font-size:.8em} code{font-size:.9em}
+pre{background:#f5f5f5;padding:.6em;overflow-x:auto;font-size:.8em} code{font-size:.9em} td code{word-break:break-all;font-size:.8em}
 .caption{font-size:.85em;color:#555;font-style:italic}
 """.strip()
 

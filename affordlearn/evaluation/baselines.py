@@ -60,14 +60,36 @@ def squared_distances(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     return np.maximum(sq, 0.0)
 
 
+try:  # LibSVM itself, as SVC calls it: SVC's input validation costs more than the fit at N ~ 150
+    from sklearn.svm import _libsvm
+
+    _libsvm.set_verbosity_wrap(0)  # SVC does this before every fit; LibSVM prints otherwise
+except ImportError:  # pragma: no cover - a future scikit-learn without the private module
+    _libsvm = None
+
+_NO_WEIGHTS = np.empty(0, dtype=np.float64)
+
+
 def _fit_predict_svm(K_train: np.ndarray, y_train: np.ndarray, K_query: np.ndarray, C: float) -> np.ndarray:
-    """Linear SVM via LibSVM on a precomputed linear kernel; one-class training predicts that class."""
+    """Linear SVM via LibSVM on a precomputed linear kernel; one-class training predicts that class.
+
+    Identical to ``SVC(kernel="precomputed", C=C).fit(K_train, y).predict(K_query)``.
+    """
     y_train = np.asarray(y_train, dtype=bool)
     if y_train.all() or not y_train.any():
         return np.full(K_query.shape[0], bool(y_train[0]))
-    svm = SVC(kernel="precomputed", C=C)
-    svm.fit(K_train, y_train.astype(int))
-    return svm.predict(K_query).astype(bool)
+    if _libsvm is None:  # pragma: no cover
+        return SVC(kernel="precomputed", C=C).fit(K_train, y_train.astype(int)).predict(K_query).astype(bool)
+    K_train = np.ascontiguousarray(K_train, dtype=np.float64)
+    K_query = np.ascontiguousarray(K_query, dtype=np.float64)
+    support, sv, n_class_sv, dual, intercept, prob_a, prob_b, _, _ = _libsvm.fit(
+        K_train, y_train.astype(np.float64), svm_type=0, kernel="precomputed", C=float(C), tol=1e-3,
+        class_weight=_NO_WEIGHTS, sample_weight=_NO_WEIGHTS, shrinking=1, probability=0, cache_size=200.0,
+        max_iter=-1, random_seed=0,
+    )
+    pred = _libsvm.predict(K_query, support, sv, n_class_sv, dual, intercept, prob_a, prob_b,
+                           svm_type=0, kernel="precomputed", class_weight=_NO_WEIGHTS)
+    return pred > 0.5
 
 
 def predictions_over_pca_grid(

@@ -152,18 +152,26 @@ def class_counts(y: np.ndarray, mask: np.ndarray | None = None) -> tuple[int, in
     return n_pos, int(y.size - n_pos)
 
 
+def _plural(n: int, noun: str) -> str:
+    return f"{n} {noun}" if n == 1 else f"{n} {noun}s"
+
+
 def trainability(
     y: np.ndarray,
     train_mask: np.ndarray,
     n_neighbors: int,
     fold: np.ndarray | None = None,
+    groups: np.ndarray | None = None,
+    group_name: str = "object",
 ) -> str:
     """"ok", or why a training split cannot train a k-NN metric.
 
     Each class needs k + 1 members in the training split (every sample needs k same-class target
     neighbours besides itself), and, when ``fold`` (CV fold id per sample) is given, in the
     training part of every CV fold too, since LMCA-R is fitted there to choose c and lambda.
-    The reason names the class's count in the training split: "not trainable: 4 positives".
+    The reason names the class's count in the training split: "not trainable: 4 positives";
+    with ``groups`` it counts groups, which is what a group split can lack:
+    "not trainable: 1 positive object in training".
     """
     y = np.asarray(y).astype(bool)
     train_mask = np.asarray(train_mask, dtype=bool)
@@ -177,10 +185,13 @@ def trainability(
             keep = fold_train != f
             fewest_pos = min(fewest_pos, int(y_train[keep].sum()))
             fewest_neg = min(fewest_neg, int((~y_train[keep]).sum()))
-    if fewest_pos < need:
-        return f"not trainable: {n_pos} positives"
-    if fewest_neg < need:
-        return f"not trainable: {n_neg} negatives"
+    for fewest, count, kind, positive in ((fewest_pos, n_pos, "positive", True), (fewest_neg, n_neg, "negative", False)):
+        if fewest >= need:
+            continue
+        if groups is None:
+            return f"not trainable: {_plural(count, kind)}"
+        members = np.asarray(groups)[train_mask & (y == positive)]
+        return f"not trainable: {_plural(np.unique(members).size, f'{kind} {group_name}')} in training"
     return "ok"
 
 

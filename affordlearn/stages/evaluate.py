@@ -67,12 +67,12 @@ def _baselines_job(item: dict[str, Any], X: np.ndarray, E: np.ndarray | None, pa
     for method, features in (("knn", X), ("svm", X), ("cnn_svm", E)):
         if features is None:
             continue
-        started = time.perf_counter()
+        started, cpu = time.perf_counter(), time.process_time()
         res = baseline_split("knn" if method == "knn" else "svm", features, item["y"], item["train"],
                              item["fold"], k=params["knn_neighbors"], C=params["svm_c"],
                              pca_max_components=params["pca_max_components"])
         rows.append({"method": method, "p": res["p"], "cv_f1": res["cv_f1"], **res["scores"],
-                     "seconds": time.perf_counter() - started})
+                     "seconds": time.perf_counter() - started, "cpu_seconds": time.process_time() - cpu})
     return rows
 
 
@@ -140,7 +140,9 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
                          **{k: float(r[k]) for k in ("f1", "accuracy", "precision", "recall", "frac_nonzero",
                                                      "cv_f1")}})
         per_split = pd.DataFrame(rows).sort_values(["affordance", "split", "method"], kind="stable")
-        per_split.drop(columns=["seconds"], errors="ignore").to_csv(
+        cpu_by_method = per_split.groupby("method")["cpu_seconds"].sum().round(2).to_dict() if len(per_split) else {}
+        per_split = per_split.drop(columns=["seconds", "cpu_seconds"], errors="ignore")
+        per_split.to_csv(
             out.dir / "per_split.csv", index=False, float_format="%.6g")
 
         table = tables.table1_frame(per_split, counts, affordance_status, method_status)
@@ -182,7 +184,8 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
         out.count(affordances=len(affordances), jobs=len(jobs),
                   trainable_affordances=sum(1 for s in affordance_status.values() if s == "ok"))
         out.note("timing_seconds", {"baselines": round(base_seconds, 2), "ablation": round(ablation_seconds, 2),
-                                    "total": round(total, 2), "n_jobs": int(cfg.n_jobs)})
+                                    "total": round(total, 2), "n_jobs": int(cfg.n_jobs),
+                                    "cpu_in_jobs_by_method": cpu_by_method})
         average = table[table["affordance"] == "average"].iloc[0]
         log.info("evaluate: average F1 kNN %.3f, LMCA-R %.3f, SVM %.3f, CNN-SVM %s", average["knn_f1"],
                  average["lmca_f1"], average["svm_f1"],

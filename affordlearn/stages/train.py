@@ -165,26 +165,29 @@ def plan_affordance(
     folds = np.full(train.shape, -1, dtype=np.int8)
     status = []
     group_problem = None
+    group_name = str(split_cfg.get("group_by") or "group")
     if groups is not None:
+        # a class needs a group on each side of the split before anything else can work
         n_pos_groups, n_neg_groups = group_class_counts(y, groups)
         if n_pos_groups < 2:
-            group_problem = f"not trainable: {n_pos_groups} positive {split_cfg['group_by']}s"
+            group_problem = f"not trainable: {n_pos_groups} positive {group_name}{'' if n_pos_groups == 1 else 's'}"
         elif n_neg_groups < 2:
-            group_problem = f"not trainable: {n_neg_groups} negative {split_cfg['group_by']}s"
+            group_problem = f"not trainable: {n_neg_groups} negative {group_name}{'' if n_neg_groups == 1 else 's'}"
     for s in range(n_splits):
         mask = train[s]
         folds[s, mask] = stratified_folds(
             y[mask], int(split_cfg["cv_folds"]), np.random.default_rng(seeds[s]),
             None if groups is None else groups[mask],
         )
-        status.append(group_problem or trainability(y, mask, n_neighbors, folds[s]))
+        status.append(group_problem or trainability(y, mask, n_neighbors, folds[s], groups, group_name))
     return {"train": train, "fold": folds, "seeds": seeds, "status": status}
 
 
 def _train_job(item: dict[str, Any], X: np.ndarray, model: dict[str, Any]) -> dict[str, Any]:
-    started = time.perf_counter()
+    started, cpu = time.perf_counter(), time.process_time()
     result = train_lmca_split(X, item["y"], item["train"], item["fold"], model, item["seed"])
     result["seconds"] = time.perf_counter() - started
+    result["cpu_seconds"] = time.process_time() - cpu  # robust to other load on the machine
     return result
 
 
@@ -282,16 +285,20 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
         out.count(affordances=len(affordances), splits=S, fits=len(jobs),
                   trainable_affordances=int(ok["affordance"].nunique()),
                   cv_grid=int(cs.size * lams.size), cv_folds=int(split_cfg["cv_folds"]))
-        out.note("timing_seconds", {"lmca_cv_fits": round(fit_seconds, 2), "total": round(total, 2),
-                                    "per_fit_mean": round(float(np.mean([r["seconds"] for r in results])), 4)
-                                    if results else None, "n_jobs": int(cfg.n_jobs)})
+        cpu_seconds = float(sum(r["cpu_seconds"] for r in results))
+        out.note("timing_seconds", {
+            "lmca_cv_fits": round(fit_seconds, 2), "total": round(total, 2),
+            "per_fit_mean": round(float(np.mean([r["seconds"] for r in results])), 4) if results else None,
+            "cpu_in_jobs": round(cpu_seconds, 2), "n_jobs": int(cfg.n_jobs),
+        })
         out.note("protocol", "stratified random splits per affordance seeded by (seed, affordance); "
                  "scaler fitted on each training split; c and lambda by mean F1 over the CV folds")
         if len(ok):
             log.info("train: mean test F1 %.3f over %d affordances", ok.groupby("affordance")["f1"].mean().mean(),
                      ok["affordance"].nunique())
-        log.info("train: %d LMCA-R CV fits (%d c x %d lambda x %d folds each) in %.1f s on %d workers",
-                 len(jobs), cs.size, lams.size, int(split_cfg["cv_folds"]), fit_seconds, int(cfg.n_jobs))
+        log.info("train: %d LMCA-R CV fits (%d c x %d lambda x %d folds each) in %.1f s on %d workers "
+                 "(%.0f CPU s in the jobs)", len(jobs), cs.size, lams.size, int(split_cfg["cv_folds"]), fit_seconds,
+                 int(cfg.n_jobs), cpu_seconds)
 
     return artifacts.produce(cfg, "train", config=config, inputs={"features": features}, build=build)
 

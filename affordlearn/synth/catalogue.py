@@ -593,8 +593,9 @@ def _scissors(i: Instance):
         blade = M.extrude(np.array([[0, 0.004 * side], [L, 0.001 * side], [L, -0.001 * side], [0, -0.008 * side]]),
                           0.002)
         blade = M.transform(blade, M.rotation("z", side * p["open"]), (0, 0, 0.002 + 0.002 * (side > 0)))
-        ring = M.transform(M.torus_arc(p["ring"], 0.004, steps=24, segments=8), M.rotation("x", np.pi / 2),
-                           (-p["ring"] - 0.01, side * (p["ring"] + 0.002), 0.004))
+        # Moulded finger loops about 1.2 cm thick: the part that stands off the table.
+        ring = M.transform(M.torus_arc(p["ring"], 0.006, steps=24, segments=8), M.rotation("x", np.pi / 2),
+                           (-p["ring"] - 0.01, side * (p["ring"] + 0.004), 0.006))
         parts += [_part(blade, i, "metal", colour=(0.78, 0.78, 0.8)), _part(ring, i, "second")]
     return parts
 

@@ -121,3 +121,13 @@ def test_cross_validation_finds_the_informative_projection():
     assert f1_score(y[100:], res.y_pred) > 0.8
     with pytest.raises(ValueError):
         predictions_over_pca_grid("tree", X, y, X, [0])
+
+
+def test_direct_libsvm_equals_svc_on_a_precomputed_kernel():
+    from affordlearn.evaluation.baselines import _fit_predict_svm
+
+    X, y = _data(n=120, D=15, seed=4)
+    K, Kq = X[:80] @ X[:80].T, X[80:] @ X[:80].T
+    for C in (0.1, 1.0, 10.0):
+        ref = SVC(kernel="precomputed", C=C).fit(K, y[:80]).predict(Kq).astype(bool)
+        assert np.array_equal(_fit_predict_svm(K, y[:80], Kq, C), ref)

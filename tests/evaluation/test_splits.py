@@ -131,3 +131,15 @@ def test_bad_arguments_raise():
         stratified_splits(np.zeros(4), 2, 0.7, np.random.default_rng(0), groups=np.zeros(3))
     with pytest.raises(ValueError):
         stratified_folds(np.zeros(4), 1, np.random.default_rng(0))
+
+
+def test_trainability_in_group_mode_counts_objects():
+    objects = np.repeat(np.arange(8), 6)
+    y = np.isin(objects, [0, 1])  # 12 positive captures, but only 2 objects
+    train = np.isin(objects, [0, 2, 3, 4, 5, 6])  # one positive object in training
+    fold = stratified_folds(y[train], 5, np.random.default_rng(0), groups=objects[train])
+    fold_full = np.full(y.size, -1)
+    fold_full[train] = fold
+    # 6 positive captures in training, but the fold holding that object leaves none
+    assert trainability(y, train, 3, fold_full) == "not trainable: 6 positives"
+    assert trainability(y, train, 3, fold_full, objects) == "not trainable: 1 positive object in training"

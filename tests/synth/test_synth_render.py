@@ -3,7 +3,6 @@
 from dataclasses import replace
 
 import numpy as np
-import pytest
 
 from affordlearn.synth import catalogue as C
 from affordlearn.synth import meshes as M

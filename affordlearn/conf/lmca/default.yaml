@@ -6,5 +6,8 @@ max_iter: 300
 tol: 1.0e-5
 init: pca
 # CV grid (5-fold inside each training split, chosen by F1, warm-started along lambda):
-cs: [0.1, 1.0, 10.0]                 # c: weight of the impostor (push) term
-lams: [0.01, 0.03, 0.1, 0.3]         # lambda: weight of the column group-lasso penalty
+# Standardised inputs at N ~ 190 put the column gradients at the optimum around 10-100, so lambda
+# from 1 (keeps most columns) to 30 (keeps ~15-40%) spans the paper's "37% kept". Two values of c
+# and four of lambda keep 23 affordances x 25 splits x 5 folds inside the time budget.
+cs: [0.1, 1.0]                       # c: weight of the impostor (push) term
+lams: [1.0, 3.0, 10.0, 30.0]         # lambda: weight of the column group-lasso penalty

@@ -38,8 +38,8 @@ view:                        # how captures vary
   misregistration_px: [4, 2] # depth image shifted against colour by (dx, dy) ...
   misregistration_jitter_px: 1   # ... plus or minus this per capture
 colour:
-  blur_sigma: 0.7            # optics of the Kinect's colour camera
-  noise: 0.012               # sensor noise (fraction of full scale)
+  blur_sigma: 0.8            # optics of the Kinect's colour camera
+  noise: 0.016               # sensor noise (fraction of full scale)
 materials:                   # material image folder for the material classifier
   crops_per_class: 40
   size_px: 96
