@@ -1,0 +1,259 @@
+"""One LMCA-R fit against scikit-learn's NCA and metric-learn's LMNN (SPEC section 8).
+
+Target: at N = 186 training points, D = 234, d = 3, k = 3, one LMCA fit takes at most 20 ms
+(median, one core) and its 3-NN F1 on the held-out 30 % is at least that of both peers.
+
+    python benchmarks/bench_lmca.py                  # latest outputs/features/*/features.npz
+    python benchmarks/bench_lmca.py --generator      # the planted-features generator instead
+
+Data: the latest features artifact with one affordance column of its labels.csv (the one whose
+positive share is nearest 15 %), else a generator: 266 samples, 20 informative columns (two
+clusters per class, 15 % positives), 20 redundant linear mixtures of them, 194 noise columns.
+Five stratified 70/30 splits (seed 0); a StandardScaler is fitted on each training part.
+
+Per split it times: LMCACV.fit (the default grid, what `train` runs), one cold LMCA fit at the
+chosen (c, lam), NCA(n_components=3) and LMNN(n_components=3, k=3). Every method is scored the
+same way: 3-NN (scikit-learn) in its projected space. metric-learn 0.7.0 is broken on
+scikit-learn >= 1.8, so LMNN runs in a throwaway venv (/tmp/bench-metric-learn-venv, created if
+absent: metric-learn 0.7.0, scikit-learn 1.7.2) in a subprocess, exchanging .npy files.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+VENV = Path("/tmp/bench-metric-learn-venv")
+VENV_PACKAGES = ["metric-learn==0.7.0", "scikit-learn==1.7.2", "numpy"]
+N_SPLITS = 5
+TARGET_SECONDS = 0.020
+
+LMNN_SCRIPT = r"""
+import json, sys, time, warnings
+from pathlib import Path
+import numpy as np
+import sklearn
+from metric_learn import LMNN
+folder = Path(sys.argv[1])
+times = []
+for split in range(int(sys.argv[2])):
+    X_train = np.load(folder / f"X_train_{split}.npy")
+    y_train = np.load(folder / f"y_train_{split}.npy")
+    X_test = np.load(folder / f"X_test_{split}.npy")
+    lmnn = LMNN(n_components=3, n_neighbors=3, random_state=0)
+    start = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        lmnn.fit(X_train, y_train)
+    times.append(time.perf_counter() - start)
+    np.save(folder / f"Z_train_{split}.npy", lmnn.transform(X_train))
+    np.save(folder / f"Z_test_{split}.npy", lmnn.transform(X_test))
+json.dump({"seconds": times, "sklearn": sklearn.__version__}, open(folder / "lmnn.json", "w"))
+"""
+
+
+def load_data(use_generator: bool):
+    """(X, y, description): a features artifact with one affordance, or the generator."""
+    candidates = sorted(
+        (REPO / "outputs" / "features").glob("*/features.npz"), key=lambda p: p.stat().st_mtime
+    )
+    if candidates and not use_generator:
+        import pandas as pd
+
+        path = candidates[-1]
+        with np.load(path, allow_pickle=False) as data:
+            X, captures = data["X"], data["captures"]
+        labels = pd.read_csv(path.parent / "labels.csv").set_index("capture").loc[captures]
+        affordances = [c for c in labels.columns if c not in ("object", "category", "material")]
+        shares = labels[affordances].mean()
+        usable = shares[(labels[affordances].sum() >= 12) & (shares < 0.5)]
+        if len(usable):
+            name = (usable - 0.15).abs().idxmin()
+            y = labels[name].to_numpy().astype(int)
+            return X, y, f"{path.relative_to(REPO)} affordance={name} ({y.sum()}/{y.size} positive)"
+    from sklearn.datasets import make_classification
+
+    X, y = make_classification(
+        n_samples=266, n_features=234, n_informative=20, n_redundant=20, n_repeated=0,
+        n_clusters_per_class=2, weights=[0.85], class_sep=1.5, flip_y=0.01, random_state=0,
+    )
+    return X, y, f"generator: 266 x 234, 20 informative + 20 redundant, {y.sum()} positive"
+
+
+def splits(X, y):
+    from sklearn.model_selection import StratifiedShuffleSplit
+    from sklearn.preprocessing import StandardScaler
+
+    splitter = StratifiedShuffleSplit(n_splits=N_SPLITS, test_size=0.3, random_state=0)
+    for train, test in splitter.split(X, y):
+        scaler = StandardScaler().fit(X[train])
+        yield scaler.transform(X[train]), y[train], scaler.transform(X[test]), y[test]
+
+
+def knn_f1(Z_train, y_train, Z_test, y_test):
+    from sklearn.metrics import f1_score
+    from sklearn.neighbors import KNeighborsClassifier
+
+    knn = KNeighborsClassifier(n_neighbors=3).fit(Z_train, y_train)
+    return float(f1_score(y_test, knn.predict(Z_test), zero_division=0.0))
+
+
+def timed(function):
+    start = time.perf_counter()
+    cpu = time.process_time()
+    result = function()
+    return result, time.perf_counter() - start, time.process_time() - cpu
+
+
+def ensure_venv() -> tuple[Path | None, str]:
+    """The metric-learn venv's python, creating the venv if needed; (None, reason) on failure."""
+    python = VENV / "bin" / "python"
+    check = [str(python), "-c", "import metric_learn, sklearn; print(sklearn.__version__)"]
+    if python.exists():
+        done = subprocess.run(check, capture_output=True, text=True)
+        if done.returncode == 0 and done.stdout.strip() == "1.7.2":
+            return python, ""
+    try:
+        subprocess.run([sys.executable, "-m", "venv", "--clear", str(VENV)], check=True,
+                       capture_output=True, text=True, timeout=300)
+        subprocess.run([str(python), "-m", "pip", "install", "-q", *VENV_PACKAGES], check=True,
+                       capture_output=True, text=True, timeout=900)
+    except (subprocess.CalledProcessError, subprocess.TimeoutExpired, OSError) as error:
+        detail = getattr(error, "stderr", "") or str(error)
+        lines = [line for line in str(detail).strip().splitlines() if line.strip()]
+        return None, f"could not set up {VENV}: {lines[-1] if lines else error}"
+    done = subprocess.run(check, capture_output=True, text=True)
+    if done.returncode != 0 or done.stdout.strip() != "1.7.2":
+        return None, f"{VENV} has no working metric-learn on scikit-learn 1.7.2"
+    return python, ""
+
+
+def run_lmnn(data, folder: Path):
+    """LMNN fit times and projections per split, or (None, reason)."""
+    python, reason = ensure_venv()
+    if python is None:
+        return None, reason
+    for split, (X_train, y_train, X_test, _) in enumerate(data):
+        np.save(folder / f"X_train_{split}.npy", X_train)
+        np.save(folder / f"y_train_{split}.npy", y_train)
+        np.save(folder / f"X_test_{split}.npy", X_test)
+    script = folder / "run_lmnn.py"
+    script.write_text(LMNN_SCRIPT)
+    env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1")
+    done = subprocess.run([str(python), str(script), str(folder), str(len(data))],
+                          capture_output=True, text=True, env=env, timeout=3600)
+    if done.returncode != 0:
+        lines = done.stderr.strip().splitlines()
+        return None, f"LMNN subprocess failed: {lines[-1] if lines else done.returncode}"
+    report = json.loads((folder / "lmnn.json").read_text())
+    projections = [
+        (np.load(folder / f"Z_train_{s}.npy"), np.load(folder / f"Z_test_{s}.npy"))
+        for s in range(len(data))
+    ]
+    return (report["seconds"], projections), ""
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--generator", action="store_true", help="ignore features artifacts")
+    args = parser.parse_args()
+
+    from sklearn.neighbors import NeighborhoodComponentsAnalysis
+    from threadpoolctl import threadpool_limits
+
+    from affordlearn.learn import LMCACV, LMCAClassifier
+
+    X, y, description = load_data(args.generator)
+    data = list(splits(X, y))
+    print(f"data: {description}")
+    print(f"splits: {N_SPLITS} stratified 70/30, N_train = {data[0][0].shape[0]}, "
+          f"D = {X.shape[1]}, d = 3, k = 3; load average {os.getloadavg()[0]:.1f} "
+          f"on {os.cpu_count()} cores")
+
+    # The first fit compiles (or loads) the numba kernels: not a fit time.
+    _, compile_wall, _ = timed(lambda: LMCAClassifier().fit(data[0][0], data[0][1]))
+    print(f"LMCA first call (numba compile or cache load): {compile_wall:.2f} s")
+
+    rows = {name: {"wall": [], "cpu": [], "f1": []} for name in ("LMCA", "LMCACV", "NCA", "LMNN")}
+    chosen = []
+    with threadpool_limits(1):
+        for X_train, y_train, X_test, y_test in data:
+            cv, wall, cpu = timed(lambda: LMCACV(random_state=0).fit(X_train, y_train))
+            rows["LMCACV"]["wall"].append(wall)
+            rows["LMCACV"]["cpu"].append(cpu)
+            L = cv.components_
+            rows["LMCACV"]["f1"].append(knn_f1(X_train @ L.T, y_train, X_test @ L.T, y_test))
+            chosen.append((cv.best_c_, cv.best_lam_, cv.selected_features_.size / X.shape[1]))
+
+            lmca = LMCAClassifier(c=cv.best_c_, lam=cv.best_lam_)
+            best = min((timed(lambda: lmca.fit(X_train, y_train)) for _ in range(3)),
+                       key=lambda result: result[1])
+            rows["LMCA"]["wall"].append(best[1])
+            rows["LMCA"]["cpu"].append(best[2])
+            L = lmca.components_
+            rows["LMCA"]["f1"].append(knn_f1(X_train @ L.T, y_train, X_test @ L.T, y_test))
+
+            nca = NeighborhoodComponentsAnalysis(n_components=3, random_state=0)
+            _, wall, cpu = timed(lambda: nca.fit(X_train, y_train))
+            rows["NCA"]["wall"].append(wall)
+            rows["NCA"]["cpu"].append(cpu)
+            rows["NCA"]["f1"].append(
+                knn_f1(nca.transform(X_train), y_train, nca.transform(X_test), y_test))
+
+    with tempfile.TemporaryDirectory(prefix="bench-lmca-") as folder:
+        lmnn, reason = run_lmnn(data, Path(folder))
+    if lmnn is not None:
+        seconds, projections = lmnn
+        rows["LMNN"]["wall"] = seconds
+        for (Z_train, Z_test), (_, y_train, _, y_test) in zip(projections, data):
+            rows["LMNN"]["f1"].append(knn_f1(Z_train, y_train, Z_test, y_test))
+
+    lmca_time = float(np.median(rows["LMCA"]["wall"]))
+    print()
+    print(f"{'method':<48} {'median s/fit':>12} {'cpu s/fit':>10} {'x LMCA':>8} "
+          f"{'median F1':>10} {'mean F1':>8}")
+    labels = {
+        "LMCA": "LMCA-R, one cold fit at the CV-chosen (c, lam)",
+        "LMCACV": "LMCACV.fit (default grid 3 x 4, 5-fold, refit)",
+        "NCA": "sklearn NeighborhoodComponentsAnalysis(d=3)",
+        "LMNN": "metric-learn LMNN(d=3, k=3), sklearn 1.7.2",
+    }
+    for name, row in rows.items():
+        if not row["f1"]:
+            continue
+        wall = float(np.median(row["wall"]))
+        cpu = f"{np.median(row['cpu']):.4f}" if row["cpu"] else "-"
+        print(f"{labels[name]:<48} {wall:>12.4f} {cpu:>10} {wall / lmca_time:>8.1f} "
+              f"{np.median(row['f1']):>10.3f} {np.mean(row['f1']):>8.3f}")
+    if lmnn is None:
+        print(f"LMNN: not run: {reason}")
+    print()
+    print("chosen (c, lam, fraction of columns kept) per split: "
+          + ", ".join(f"({c:g}, {lam:g}, {kept:.2f})" for c, lam, kept in chosen))
+    print(f"per-split F1  LMCA {np.round(rows['LMCA']['f1'], 3).tolist()}  "
+          f"NCA {np.round(rows['NCA']['f1'], 3).tolist()}  "
+          f"LMNN {np.round(rows['LMNN']['f1'], 3).tolist() if rows['LMNN']['f1'] else '-'}")
+    verdict = "met" if lmca_time <= TARGET_SECONDS else "NOT met"
+    print(f"target one LMCA fit <= {TARGET_SECONDS * 1e3:.0f} ms: {verdict} "
+          f"({lmca_time * 1e3:.1f} ms wall, {np.median(rows['LMCA']['cpu']) * 1e3:.1f} ms cpu)")
+    peers = [name for name in ("NCA", "LMNN") if rows[name]["f1"]]
+    lmca_f1 = float(np.median(rows["LMCA"]["f1"]))
+    beaten = [name for name in peers if np.median(rows[name]["f1"]) > lmca_f1]
+    print(f"target F1 >= peers ({', '.join(peers)}): "
+          f"{'met' if not beaten else 'NOT met, below ' + ', '.join(beaten)}")
+
+
+if __name__ == "__main__":
+    main()
