@@ -78,3 +78,20 @@ def test_projector_shadow_removes_depth_beside_a_tall_object():
     ring &= ~mask
     assert (d[ring] == 0).mean() > 0.15  # the projector, 7.5 cm beside the camera, cannot see there
     assert (d[:20] == 0).mean() < 0.05
+
+
+def test_material_crops_show_their_material():
+    from affordlearn.synth.materials import MATERIALS
+    from affordlearn.synth.render import crop_view, render_crop
+
+    for k, material in enumerate(MATERIALS):
+        rng = np.random.default_rng(k)
+        types = [n for n, t in C.CATALOGUE.items() if material in t.materials]
+        best = 0.0
+        for _ in range(4):
+            inst = C.sample_instance(types[int(rng.integers(len(types)))], rng, material=material)
+            parts = C.build_parts(inst)
+            out = render_crop(parts, crop_view(inst, parts, material, rng), 64, 570.3)
+            assert out["rgb"].shape == (64, 64, 3) and out["depth"] is None
+            best = max(best, float((out["material"] == MATERIALS.index(material)).mean()))
+        assert best >= 0.6, material
