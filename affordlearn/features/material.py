@@ -57,7 +57,8 @@ def dense_sift(rgb: np.ndarray, step: int = 8, bin_sizes: tuple[int, ...] = (4, 
         Width in pixels of a SIFT spatial bin, one scale per entry (a descriptor covers 4 x 4
         bins, i.e. 16-32 pixels for the default), as in VLFeat's dense SIFT. OpenCV's keypoint
         ``size`` is 2/3 of the bin width (its bins are 3 * size / 2 wide). Each grid point gets
-        one keypoint per scale, kept where its support lies inside the image.
+        one keypoint per scale, kept where its support lies inside the image; larger scales
+        are computed on a proportionally shrunk image (the grid spacing shrinks with it).
     max_side : int
         The image is resized (aspect kept) so that its longer side is this long: crops of any
         resolution give descriptors at comparable scales and cost.
@@ -66,21 +67,29 @@ def dense_sift(rgb: np.ndarray, step: int = 8, bin_sizes: tuple[int, ...] = (4, 
     gray = cv2.cvtColor(image, cv2.COLOR_RGB2GRAY) if image.ndim == 3 else image
     gray = np.ascontiguousarray(gray, dtype=np.uint8)
     scale = max_side / max(gray.shape)
-    new_w, new_h = max(1, round(gray.shape[1] * scale)), max(1, round(gray.shape[0] * scale))
-    gray = cv2.resize(gray, (new_w, new_h), interpolation=cv2.INTER_AREA if scale < 1 else cv2.INTER_LINEAR)
-    keypoints = []
+    sift = cv2.SIFT_create()
+    base_bin = min(bin_sizes)
+    chunks = []
     for bin_size in bin_sizes:
-        half = 2.0 * bin_size
-        ys = np.arange(half, new_h - half + 1e-9, step)
-        xs = np.arange(half, new_w - half + 1e-9, step)
-        keypoints.extend(cv2.KeyPoint(float(x), float(y), 2.0 * bin_size / 3.0) for y in ys for x in xs)
-    if not keypoints:
+        # A descriptor with b-pixel bins equals one with base_bin-pixel bins on the image shrunk
+        # by base_bin / b: computing every scale at the smallest support is 2-3x cheaper.
+        factor = scale * base_bin / bin_size
+        new_w, new_h = max(1, round(gray.shape[1] * factor)), max(1, round(gray.shape[0] * factor))
+        level = cv2.resize(gray, (new_w, new_h), interpolation=cv2.INTER_AREA if factor < 1 else cv2.INTER_LINEAR)
+        level_step = step * base_bin / bin_size
+        half = 2.0 * base_bin
+        ys = np.arange(half, new_h - half + 1e-9, level_step)
+        xs = np.arange(half, new_w - half + 1e-9, level_step)
+        if len(ys) == 0 or len(xs) == 0:
+            continue
+        # Upright keypoints (angle 0), as in dense SIFT.
+        keypoints = [cv2.KeyPoint(float(x), float(y), 2.0 * base_bin / 3.0) for y in ys for x in xs]
+        _, desc = sift.compute(level, keypoints)
+        if desc is not None and len(desc):
+            chunks.append(desc.astype(np.float32))
+    if not chunks:
         return np.zeros((0, 128), dtype=np.float32)
-    # Upright keypoints (angle 0) as in dense SIFT; one compute call builds the pyramid once.
-    _, desc = cv2.SIFT_create().compute(gray, keypoints)
-    if desc is None:
-        return np.zeros((0, 128), dtype=np.float32)
-    desc = desc.astype(np.float32)
+    desc = np.concatenate(chunks)
     desc /= np.maximum(desc.sum(axis=1, keepdims=True), 1e-12)
     return np.sqrt(desc)
 
