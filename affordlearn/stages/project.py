@@ -164,8 +164,8 @@ def run(cfg) -> artifacts.Artifact:
                 (out.dir / "maps" / affordance).mkdir(parents=True, exist_ok=True)
                 (out.dir / "importance" / affordance).mkdir(parents=True, exist_ok=True)
                 cv2.imwrite(str(out.dir / "maps" / affordance / f"{capture}.png"), cv2.cvtColor(image, cv2.COLOR_RGB2BGR))
-                np.savez(out.dir / "importance" / affordance / f"{capture}.npz", importance=importance.astype(np.float32),
-                         xyz=arrays["xyz"].astype(np.float32))
+                # Point order is that of the features artifact's codes/<capture>.npz (xyz, pixel live there).
+                np.savez_compressed(out.dir / "importance" / affordance / f"{capture}.npz", importance=importance.astype(np.float32))
                 panel_images.append(image)
                 captions.append(f"{obj} ({capture})")
                 rendered.setdefault(affordance, []).append(capture)

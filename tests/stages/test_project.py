@@ -49,7 +49,9 @@ def test_importance_in_unit_interval_with_known_peak(artifact):
     # rolling weighs FPFH codeword 0 most; the upper half of the object holds codeword 0
     capture = rendered.loc[rendered["affordance"] == "rolling", "capture"].iloc[0]
     with np.load(artifact.file(f"importance/rolling/{capture}.npz")) as data:
-        importance, xyz = data["importance"], data["xyz"]
+        importance = data["importance"]
+    with np.load(Path(artifact.manifest["inputs"]["features"]["path"]) / "codes" / f"{capture}.npz") as data:
+        xyz = data["xyz"]  # importance follows the point order of the features artifact's codes
     upper = xyz[:, 1] < np.median(xyz[:, 1])
     assert importance[upper].mean() > importance[~upper].mean() + 0.3
 
