@@ -80,3 +80,20 @@ def test_missing_colour_image_is_skipped(tmp_path):
     reasons = [s["item"] for s in art.manifest["skipped"]["items"]]
     assert any(r.startswith("tool/Knife") for r in reasons)
     assert (art.path / "maps" / "tool").is_dir()  # the other objects still render
+
+
+def test_rerun_gives_identical_files(pipeline, artifact):
+    again = project.run(fakes.compose("project", pipeline["outputs"], ["project.objects_per_affordance=3", "force=true"]))
+    keep = lambda files: {k: v["sha256"] for k, v in files.items() if k.startswith(("maps/", "importance/", "figures/"))}  # noqa: E731
+    assert keep(again.manifest["files"]) == keep(artifact.manifest["files"]) and keep(again.manifest["files"])
+
+
+def test_on_error_fail_stops_at_a_missing_image(tmp_path):
+    from affordlearn.errors import ItemError
+
+    pipeline = fakes.make_pipeline(tmp_path)
+    (tmp_path / "dataset" / "Ball" / "Ball000_rgb.png").unlink()
+    (tmp_path / "dataset" / "Ball" / "Ball001_rgb.png").unlink()
+    with pytest.raises(ItemError, match="Ball00"):
+        project.run(fakes.compose("project", pipeline["outputs"], ["on_error=fail"]))
+    assert not list((pipeline["outputs"] / "project").glob("[!.]*"))  # no artifact left behind
