@@ -1,5 +1,8 @@
 """Seconds per capture of each image feature group on real doa-rgbd captures, on one core.
 
+Times are CPU seconds of this single-threaded process (OpenCV and BLAS pinned to one thread),
+so they measure the one-core cost even when the machine is shared.
+
 Object masks come from the latest segment artifact under outputs/segment/ when one exists,
 otherwise from ``affordlearn.geometry.segment.segment_object`` (not timed here). Groups timed:
 pixel histograms (the four gradient/brightness histograms and colour quantisation, with their
@@ -83,14 +86,18 @@ def main() -> None:
     material = None
     if TRASHNET.is_dir():
         images, labels, _ = read_material_folder(TRASHNET)
-        material = MaterialClassifier().fit(images, labels, seed=0, embedder=embedder)
+        # Scoring cost does not depend on the training set size: 12 photos per class suffice.
+        pick = [i for c in sorted(set(labels)) for i in [j for j, lab in enumerate(labels) if lab == c][:12]]
+        material = MaterialClassifier().fit([images[i] for i in pick], [labels[i] for i in pick],
+                                            seed=0, embedder=embedder)
 
     seconds: dict[str, list[float]] = {}
 
     def timed(group, fn):
-        t = time.perf_counter()
+        # CPU time of this (single-threaded) process: the one-core cost even on a busy machine.
+        t = time.process_time()
         result = fn()
-        seconds.setdefault(group, []).append(time.perf_counter() - t)
+        seconds.setdefault(group, []).append(time.process_time() - t)
         return result
 
     for _, rgb, mask in items:
@@ -103,7 +110,7 @@ def main() -> None:
         if material is not None:
             timed("material scores (SIFT+FV+SVM)", lambda: material.decision_scores([crop], embedding))
     total = 0.0
-    print(f"{'group':<60} {'median s':>9} {'mean s':>9}")
+    print(f"{'group (CPU seconds per capture, one thread)':<60} {'median':>9} {'mean':>9}")
     for group, values in seconds.items():
         total += float(np.mean(values))
         print(f"{group:<60} {np.median(values):9.4f} {np.mean(values):9.4f}")

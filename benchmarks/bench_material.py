@@ -1,6 +1,7 @@
 """5-fold accuracy and training time of the material classifier, on one core.
 
-Folders: ../shared/data/materials-trashnet (real photos; with and without the CNN embedding)
+CPU seconds (process time, one thread) are the one-core figure; wall time depends on how busy
+the machine is. Folders: ../shared/data/materials-trashnet (real photos; with and without the CNN embedding)
 and the material folder of the newest synth artifact (outputs/synth/*/materials), each skipped
 with a message when absent. Target: at least 0.7 on materials-trashnet; training on ~250 images
 well under a minute.
@@ -42,14 +43,15 @@ def report(name: str, folder: Path, embedder) -> None:
         if label == "FV + CNN" and embedder is None:
             print("  FV + CNN: skipped (no CNN model)")
             continue
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         MaterialClassifier().fit(images, labels, seed=SEED, embedder=emb)
-        fit_s = time.perf_counter() - t
-        t = time.perf_counter()
+        fit_s, fit_cpu = time.perf_counter() - t, time.process_time() - c
+        t, c = time.perf_counter(), time.process_time()
         folds = cross_val_fold_accuracies(folder, SEED, emb, n_splits=5)
-        cv_s = time.perf_counter() - t
-        print(f"  {label:<9} 5-fold accuracy {folds.mean():.3f} (folds {np.round(folds, 3).tolist()}); "
-              f"fit on all {len(images)} images {fit_s:.1f} s; 5-fold CV {cv_s:.1f} s")
+        cv_s, cv_cpu = time.perf_counter() - t, time.process_time() - c
+        print(f"  {label:<9} 5-fold accuracy {folds.mean():.3f} (folds {np.round(folds, 3).tolist()})\n"
+              f"            fit on all {len(images)} images: {fit_cpu:.1f} s CPU ({fit_s:.1f} s wall); "
+              f"5-fold CV: {cv_cpu:.1f} s CPU ({cv_s:.1f} s wall)", flush=True)
 
 
 def main() -> None:
