@@ -12,6 +12,9 @@ Real captures need two allowances beyond "points 1-50 cm above the plane" (SPEC 
   stands out from the table's (``colour_contrast``, when the colour image is given; some flat
   tools show no depth signal at all). Those pixels get the point where their ray meets the
   table surface, flagged ``filled``: a flat object lies on the table, so that is where it is.
+* Glass returns little depth: thick dropout holes touching the object join its mask (not its
+  cloud), and so does whatever the mask encloses (a bowl's floor, a mug's inside). The mask is
+  therefore a superset of the points' pixels.
 """
 
 from __future__ import annotations
@@ -108,12 +111,23 @@ def surface_offset(xyz: np.ndarray, plane: np.ndarray, coef: np.ndarray) -> np.n
 
 
 def _enclosed_holes(
-    missing: np.ndarray, table_like: np.ndarray, min_area: int, ring_px: int, min_table_fraction: float
-) -> np.ndarray:
-    """Label image of missing-depth holes surrounded by table (0 = not an accepted hole)."""
+    missing: np.ndarray, table_like: np.ndarray, min_area: int, ring_px: int, min_table_fraction: float,
+    min_radius_px: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Missing-depth holes the image border does not cut, in two kinds.
+
+    Returns
+    -------
+    flat : ndarray (H, W) bool
+        Holes the table surrounds (at least ``min_table_fraction`` of a ``ring_px`` ring):
+        a flat object whose surface returned no depth (metal, black plastic).
+    inside : ndarray (H, W) bool
+        Other holes at least ``2 * min_radius_px`` thick: dropout on the object itself
+        (glass). Thin holes beside tall objects are the projector's shadow and are neither.
+    """
     n, labels, stats, _ = cv2.connectedComponentsWithStats(missing.astype(np.uint8), connectivity=8)
     h, w = missing.shape
-    accepted = np.zeros(n, dtype=bool)
+    kind = np.zeros(n, dtype=np.int8)  # 0 none, 1 flat, 2 inside
     kernel = np.ones((2 * ring_px + 1, 2 * ring_px + 1), np.uint8)
     for k in range(1, n):
         x, y, bw, bh, area = stats[k]
@@ -125,9 +139,46 @@ def _enclosed_holes(
         ring = (cv2.dilate(blob, kernel) > 0) & (blob == 0) & ~missing[y0:y1, x0:x1]
         if ring.sum() == 0:
             continue
-        accepted[k] = table_like[y0:y1, x0:x1][ring].mean() >= min_table_fraction
-    accepted[0] = False
-    return np.where(accepted[labels], labels, 0)
+        if table_like[y0:y1, x0:x1][ring].mean() >= min_table_fraction:
+            kind[k] = 1
+        elif cv2.distanceTransform(np.pad(blob, 1), cv2.DIST_L2, 3).max() >= min_radius_px:
+            kind[k] = 2
+    kind[0] = 0
+    pixel_kind = kind[labels]
+    return pixel_kind == 1, pixel_kind == 2
+
+
+def projector_shadow(z: np.ndarray, focal_px: float, baseline_m: float, min_step_m: float = 0.02) -> np.ndarray:
+    """Missing pixels explained as the structured-light projector's shadow of a nearer edge.
+
+    Along a row, a run of missing pixels between a near surface (the occluder) and a far one
+    (the table behind it) is a shadow when it is no longer than the disparity step between
+    them, ``focal * baseline * (1/near - 1/far)`` pixels (plus a little slack).
+    """
+    h, w = z.shape
+    valid = np.isfinite(z)
+    cols = np.broadcast_to(np.arange(w), (h, w))
+    left = np.maximum.accumulate(np.where(valid, cols, -1), axis=1)
+    right = np.minimum.accumulate(np.where(valid, cols, w)[:, ::-1], axis=1)[:, ::-1]
+    rows = np.broadcast_to(np.arange(h)[:, None], (h, w))
+    inner = ~valid & (left >= 0) & (right < w)
+    zl = np.where(inner, z[rows, np.clip(left, 0, w - 1)], np.nan)
+    zr = np.where(inner, z[rows, np.clip(right, 0, w - 1)], np.nan)
+    near, far = np.fmin(zl, zr), np.fmax(zl, zr)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        expected = focal_px * baseline_m * (1.0 / near - 1.0 / far)
+        run = right - left - 1
+        return inner & (far - near > min_step_m) & (run <= 1.5 * expected + 3)
+
+
+def fill_enclosed(mask: np.ndarray) -> np.ndarray:
+    """The mask with every region it encloses filled (a bowl's floor, a mug's inside)."""
+    padded = np.pad((mask > 0).astype(np.uint8), 1)
+    outside = padded.copy()
+    flood = np.zeros((padded.shape[0] + 2, padded.shape[1] + 2), np.uint8)
+    cv2.floodFill(outside, flood, (0, 0), 1)
+    enclosed = outside[1:-1, 1:-1] == 0
+    return np.where(enclosed | (mask > 0), 255, 0).astype(np.uint8)
 
 
 def table_colour_distance(lab: np.ndarray, table_pixels: np.ndarray, trim: float = 0.9) -> np.ndarray:
@@ -184,6 +235,8 @@ def segment_object(
     min_hole_px: int = 150,
     hole_ring_px: int = 3,
     hole_min_table_fraction: float = 0.75,
+    hole_min_radius_px: float = 6.0,
+    shadow_baseline_m: float = 0.075,
     min_relative_area: float = 0.25,
     mask_close_px: int = 5,
     rgb: np.ndarray | None = None,
@@ -244,8 +297,15 @@ def segment_object(
     seeds[seed_pix[:, 0], seed_pix[:, 1]] = True
     table_like = np.abs(height_img) < min_height_m
     flat = np.zeros(shape, dtype=bool)  # evidence of a flat object: no usable height there
+    inside = np.zeros(shape, dtype=bool)  # dropout on the object itself: mask, but no points
     if fill_dropout:
-        flat |= _enclosed_holes(~valid, table_like, min_hole_px, hole_ring_px, hole_min_table_fraction) > 0
+        missing = ~valid
+        if shadow_baseline_m > 0:
+            missing &= ~projector_shadow(z, float(k["fx"]), shadow_baseline_m)
+        flat_holes, inside = _enclosed_holes(
+            missing, table_like, min_hole_px, hole_ring_px, hole_min_table_fraction, hole_min_radius_px
+        )
+        flat |= flat_holes
     if colour_contrast and rgb is not None:
         if rgb.shape[:2] != shape:
             rgb = cv2.resize(rgb, (shape[1], shape[0]), interpolation=cv2.INTER_AREA)
@@ -281,7 +341,7 @@ def segment_object(
         big = flat_stats[:, cv2.CC_STAT_AREA] >= min_hole_px
         big[0] = False
         flat = big[flat_lab]
-    candidate = weak_img | seeds | flat
+    candidate = weak_img | seeds | flat | inside
     if not (seeds.any() or flat.any()):
         raise SegmentationError(
             f"no object above the table plane (no cluster of {min_cluster_points} points "
@@ -324,5 +384,6 @@ def segment_object(
         raise SegmentationError("no object above the table plane (the object region has no points)")
     mask = np.zeros(shape, dtype=np.uint8)
     mask[obj_pix[:, 0], obj_pix[:, 1]] = 255
-    mask = close_mask(mask, mask_close_px)
+    mask[region & inside] = 255
+    mask = fill_enclosed(close_mask(mask, mask_close_px))
     return ObjectSegment(obj_xyz, obj_pix, filled, plane.astype(np.float64), mask, int(inliers.sum()))

@@ -15,22 +15,40 @@ def project_onto_plane(xyz: np.ndarray, plane: np.ndarray) -> np.ndarray:
     return xyz - height_above_plane(xyz, plane)[:, None] * plane[None, :3]
 
 
-def convex_hull_volume(xyz: np.ndarray, plane: np.ndarray) -> float:
+def hull_candidates(xyz: np.ndarray, voxel_m: float = 0.004) -> np.ndarray:
+    """Per occupied voxel, the point farthest from the centroid: a small superset-like sample
+    of the hull's vertices (the hull moves inward by less than one voxel)."""
+    xyz = np.asarray(xyz, dtype=np.float64)
+    if voxel_m <= 0 or len(xyz) < 64:
+        return xyz
+    cells = np.floor((xyz - xyz.min(axis=0)) / voxel_m).astype(np.int64)
+    dims = cells.max(axis=0) + 1
+    keys = (cells[:, 0] * dims[1] + cells[:, 1]) * dims[2] + cells[:, 2]
+    dist = np.einsum("ij,ij->i", xyz - xyz.mean(axis=0), xyz - xyz.mean(axis=0))
+    order = np.lexsort((-dist, keys))
+    first = np.ones(len(order), dtype=bool)
+    first[1:] = keys[order][1:] != keys[order][:-1]
+    return xyz[order[first]]
+
+
+def convex_hull_volume(xyz: np.ndarray, plane: np.ndarray, voxel_m: float = 0.004) -> float:
     """Volume (m^3) of the convex hull of the points and their projection onto the table.
 
     A single view sees only the object's front; adding the footprint closes the hull down to
-    the table, which is where the unseen back of a standing object ends.
+    the table, which is where the unseen back of a standing object ends. The hull is taken of
+    one extreme point per ``voxel_m`` voxel (qhull is slow on dense, nearly coplanar clouds).
     """
     xyz = np.asarray(xyz, dtype=np.float64)
     if len(xyz) < 2:
         return 0.0
+    pts = hull_candidates(xyz, voxel_m)
     # Projection is linear, so conv(P + proj P) = conv(V + proj V) for the hull vertices V of P:
     # the second hull sees a few hundred points instead of all of them.
     try:
-        vertices = xyz[ConvexHull(xyz).vertices]
+        pts = pts[ConvexHull(pts).vertices]
     except (QhullError, ValueError):
-        vertices = xyz  # flat (an object lying on the table): its points are coplanar
-    pts = np.concatenate([vertices, project_onto_plane(vertices, plane)])
+        pass  # flat (an object lying on the table): its points are coplanar
+    pts = np.concatenate([pts, project_onto_plane(pts, plane)])
     try:
         return float(ConvexHull(pts).volume)
     except (QhullError, ValueError):

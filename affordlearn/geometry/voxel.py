@@ -19,7 +19,11 @@ def voxel_downsample(xyz: np.ndarray, voxel_m: float) -> tuple[np.ndarray, np.nd
     if len(xyz) == 0:
         return np.zeros((0, 3)), np.zeros(0, dtype=np.int64)
     cells = np.floor(xyz / voxel_m).astype(np.int64)
-    _, point_voxel, counts = np.unique(cells, axis=0, return_inverse=True, return_counts=True)
+    cells -= cells.min(axis=0)
+    dims = cells.max(axis=0) + 1
+    # One int64 key per cell, lexicographic in (x, y, z): np.unique on it is a plain 1-D sort.
+    keys = (cells[:, 0] * dims[1] + cells[:, 1]) * dims[2] + cells[:, 2]
+    _, point_voxel, counts = np.unique(keys, return_inverse=True, return_counts=True)
     point_voxel = point_voxel.ravel()
     centres = np.zeros((len(counts), 3))
     for dim in range(3):

@@ -14,7 +14,9 @@ min_cluster_points: 50       # smaller seed clusters are noise
 fill_dropout: true           # missing-depth holes surrounded by table count as a flat object
 min_hole_px: 150             # ... when at least this large (also the minimum colour-evidence blob)
 hole_ring_px: 3
-hole_min_table_fraction: 0.75
+hole_min_table_fraction: 0.75  # ... and the table surrounds it (else: a hole in the object, e.g. glass)
+hole_min_radius_px: 6.0      # holes in the object this thick join its mask
+shadow_baseline_m: 0.075     # projector-camera baseline: missing runs it explains are shadow, not object (0: off)
 colour_contrast: true        # pixels whose colour stands out from the table's count as a flat object
 colour_sigma: 10.0           # ... beyond this many table standard deviations (Mahalanobis, CIELab)
 table_erode_px: 10           # colour evidence only this far inside the table's edge
