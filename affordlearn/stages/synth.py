@@ -144,6 +144,8 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
     scfg = cfg.synth
     s = _settings(scfg)
     n_objects, n_captures = int(scfg.n_objects), int(scfg.n_captures)
+    if n_objects < 1:
+        raise AffordlearnError(f"synth config: n_objects={n_objects} must be at least 1")
     if not 2 * n_objects <= n_captures <= 3 * n_objects:
         raise AffordlearnError(
             f"synth config: n_captures={n_captures} must be 2-3 views per object (n_objects={n_objects})")

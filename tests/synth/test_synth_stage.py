@@ -89,7 +89,8 @@ def test_another_seed_gives_another_dataset(small_synth, tmp_path):
     assert content_hashes(other) != content_hashes(art)
 
 
-@pytest.mark.parametrize("bad,match", [("synth.n_captures=9", "2-3 views"), ("synth.rgb_format=bmp", "rgb_format")])
+@pytest.mark.parametrize("bad,match", [("synth.n_captures=9", "2-3 views"), ("synth.rgb_format=bmp", "rgb_format"),
+                                       ("synth.n_objects=0", "at least 1")])
 def test_bad_config_is_a_one_line_error(tmp_path, bad, match):
     from affordlearn.stages import synth
 
