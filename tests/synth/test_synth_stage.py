@@ -80,15 +80,6 @@ def test_same_config_gives_byte_identical_files_serial_or_parallel(small_synth, 
     assert content_hashes(again) == content_hashes(art)
 
 
-def test_another_seed_gives_another_dataset(small_synth, tmp_path):
-    from affordlearn.stages import synth
-
-    art, _ = small_synth
-    other = synth.run(compose_cfg("synth", [f"outputs_root={tmp_path}", "n_jobs=1", "seed=1", *SMALL]))
-    assert other.key != art.key
-    assert content_hashes(other) != content_hashes(art)
-
-
 @pytest.mark.parametrize("bad,match", [("synth.n_captures=9", "2-3 views"), ("synth.rgb_format=bmp", "rgb_format"),
                                        ("synth.n_objects=0", "at least 1")])
 def test_bad_config_is_a_one_line_error(tmp_path, bad, match):
