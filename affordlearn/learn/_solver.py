@@ -132,17 +132,69 @@ def _prox_step(Y, grad, step, lam, out):
 
 
 @njit(cache=True)
+def _extrapolate(current, previous, beta, out):
+    """out = current + beta * (current - previous) (explicit loops compile fast)."""
+    for row in range(current.shape[0]):
+        for col in range(current.shape[1]):
+            out[row, col] = current[row, col] + beta * (current[row, col] - previous[row, col])
+
+
+# Plain loops rather than np.dot: numba compiles its BLAS binding slowly (tens of
+# seconds on a first run), and at d = 3 the loops are within ~30 % of BLAS.
+@njit(cache=True, fastmath=True)
+def _project(X, L, out):
+    """out = X @ L.T (N x d)."""
+    for i in range(X.shape[0]):
+        for row in range(L.shape[0]):
+            acc = 0.0
+            for col in range(X.shape[1]):
+                acc += X[i, col] * L[row, col]
+            out[i, row] = acc
+
+
+@njit(cache=True)
+def _value_and_grad(X, Z, targets, weights, class_bounds, row_class, c, gz, grad):
+    """Smooth objective at Z = X L^T; writes its gradient 2 (G Z)^T X into grad."""
+    gz[:] = 0.0
+    value = _objective_kernel(Z, targets, weights, class_bounds, row_class, c, True, gz)
+    grad[:] = 0.0
+    for i in range(X.shape[0]):
+        for row in range(grad.shape[0]):
+            g = 2.0 * gz[i, row]
+            for col in range(X.shape[1]):
+                grad[row, col] += g * X[i, col]
+    return value
+
+
+@njit(cache=True)
+def _model_terms(L_new, Y, gradY):
+    """<grad f(Y), L_new - Y> and ||L_new - Y||^2 for the backtracking test."""
+    linear = 0.0
+    quadratic = 0.0
+    for row in range(Y.shape[0]):
+        for col in range(Y.shape[1]):
+            delta = L_new[row, col] - Y[row, col]
+            linear += gradY[row, col] * delta
+            quadratic += delta * delta
+    return linear, quadratic
+
+
 def _fista(X, targets, weights, class_bounds, row_class, L, c, lam, max_iter, tol, step):
-    """The FISTA loop of :func:`minimize_lmca`, compiled (one fit is ~100 iterations
-    of small array operations, where interpreter overhead would dominate)."""
-    n = X.shape[0]
-    d = L.shape[0]
+    """The FISTA loop of :func:`minimize_lmca` over compiled pieces.
+
+    The loop itself stays in Python: compiled as one function it took numba
+    ~30 s to build on a first run, for ~20 us per iteration saved.
+    """
+    n, d = X.shape[0], L.shape[0]
+    kernel_args = (targets, weights, class_bounds, row_class, c)
     gz = np.zeros((n, d))
-    Z = np.dot(X, L.T)
-    f = _objective_kernel(Z, targets, weights, class_bounds, row_class, c, True, gz)
-    grad = 2.0 * np.dot(gz.T, X)
-    have_grad = True
-    objective = f + lam * _group_penalty(L)
+    gradY = np.empty_like(L)
+    Y = np.empty_like(L)
+    ZY = np.empty((n, d))
+    Z = np.empty((n, d))
+    Z_new = np.empty((n, d))
+    _project(X, L, Z)
+    objective = np.inf  # set at the first iteration, which has no momentum
     L_prev = L.copy()
     Z_prev = Z.copy()
     L_new = np.empty_like(L)
@@ -154,29 +206,19 @@ def _fista(X, targets, weights, class_bounds, row_class, L, c, lam, max_iter, to
         next_t = 0.5 * (1.0 + np.sqrt(1.0 + 4.0 * momentum_t * momentum_t))
         beta = (momentum_t - 1.0) / next_t
         if beta > 0.0:
-            Y = L + beta * (L - L_prev)
-            ZY = Z + beta * (Z - Z_prev)  # X Y^T by linearity
-            gz[:] = 0.0
-            fY = _objective_kernel(ZY, targets, weights, class_bounds, row_class, c, True, gz)
-            gradY = 2.0 * np.dot(gz.T, X)
+            _extrapolate(L, L_prev, beta, Y)
+            _extrapolate(Z, Z_prev, beta, ZY)  # X Y^T by linearity
         else:
-            if not have_grad:
-                gz[:] = 0.0
-                f = _objective_kernel(Z, targets, weights, class_bounds, row_class, c, True, gz)
-                grad = 2.0 * np.dot(gz.T, X)
-                have_grad = True
-            Y, fY, gradY = L, f, grad
+            Y[:] = L
+            ZY[:] = Z
+        fY = _value_and_grad(X, ZY, *kernel_args, gz, gradY)
+        if n_iter == 1:
+            objective = fY + lam * _group_penalty(L)
         for _ in range(_MAX_BACKTRACKS):
             _prox_step(Y, gradY, step, lam, L_new)
-            Z_new = np.dot(X, L_new.T)
-            f_new = _objective_kernel(Z_new, targets, weights, class_bounds, row_class, c, False, gz)
-            linear = 0.0
-            quadratic = 0.0
-            for row in range(d):
-                for col in range(L.shape[1]):
-                    delta = L_new[row, col] - Y[row, col]
-                    linear += gradY[row, col] * delta
-                    quadratic += delta * delta
+            _project(X, L_new, Z_new)
+            f_new = _objective_kernel(Z_new, *kernel_args, False, gz)
+            linear, quadratic = _model_terms(L_new, Y, gradY)
             # sufficient decrease: f below its quadratic upper model at Y
             if f_new <= fY + linear + quadratic / (2.0 * step) + 1e-12 * abs(fY):
                 break
@@ -189,12 +231,8 @@ def _fista(X, targets, weights, class_bounds, row_class, L, c, lam, max_iter, to
             Z_prev[:] = Z
             continue
         decrease = objective - objective_new
-        L_prev[:] = L
-        Z_prev[:] = Z
-        L[:] = L_new
-        Z = Z_new
-        f = f_new
-        have_grad = False  # computed only if the next iteration has no momentum
+        L_prev, L, L_new = L, L_new, L_prev
+        Z_prev, Z, Z_new = Z, Z_new, Z_prev
         objective = objective_new
         momentum_t = next_t
         step *= _STEP_GROW
@@ -269,9 +307,12 @@ def single_blas_thread():
 # Penalty weights, as fractions of the first lambda, solved before it when a fit
 # starts cold: L = 0 is a local minimum for every lambda > 0, and a strong
 # penalty applied at once to the (non-discriminative) PCA start collapses it.
-CONTINUATION = (1e-3, 1e-2, 1e-1)
-# The warm-up solutions are discarded, so they are solved loosely.
+CONTINUATION = (1e-2, 1e-1)
+# The warm-up solutions are discarded and only need to bring L near a
+# discriminative map, so they are solved loosely and briefly (on the benchmark
+# data, 30 iterations per stage gave the same F1 and support as 300).
 _WARMUP_TOL = 1e-3
+_WARMUP_MAX_ITER = 30
 
 
 def solve_path(X, problem, start, *, c, lams, max_iter, tol, cold):
@@ -307,7 +348,7 @@ def solve_path(X, problem, start, *, c, lams, max_iter, tol, cold):
         for fraction in CONTINUATION:
             result = minimize_lmca(
                 X, problem, components, c=c, lam=lams[0] * fraction,
-                max_iter=max_iter, tol=max(tol, _WARMUP_TOL), step=step,
+                max_iter=min(max_iter, _WARMUP_MAX_ITER), tol=max(tol, _WARMUP_TOL), step=step,
             )
             components, step = result.components, result.step
             warmup_iter += result.n_iter
