@@ -55,21 +55,25 @@ def main() -> None:
     k = check_intrinsics(json.loads((DOA / "intrinsics.json").read_text()))
     params = FeatureParams()
     per = defaultdict(list)
+    cpu = defaultdict(list)  # process CPU time: what one core spends, whatever else the machine runs
     descs = []
     with threadpool_limits(limits=1):
         for path in depths:
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             depth, rgb = read_depth(path), read_rgb(path.replace("_depth.png", "_rgb.jpg"))
             per["read"].append(time.perf_counter() - t)
-            t = time.perf_counter()
+            cpu["read"].append(time.process_time() - c)
+            t, c = time.perf_counter(), time.process_time()
             try:
                 seg = segment_object(depth, k, rgb=rgb)
             except SegmentationError:
                 continue
             per["segment"].append(time.perf_counter() - t)
-            t = time.perf_counter()
+            cpu["segment"].append(time.process_time() - c)
+            t, c = time.perf_counter(), time.process_time()
             desc = describe_capture(seg.xyz, seg.pixel, seg.plane, rgb, seg.mask, params)
             per["describe"].append(time.perf_counter() - t)
+            cpu["describe"].append(time.process_time() - c)
             for group, s in desc.seconds.items():
                 per[group].append(s)
             descs.append(desc)
@@ -86,24 +90,31 @@ def main() -> None:
         material_fit_s = time.perf_counter() - t
         groups = group_table(params, len(material.classes_))
         for desc in descs:
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             emb = embedder.embed([desc.crop]) if embedder is not None else None
             per["cnn"].append(time.perf_counter() - t)
-            t = time.perf_counter()
+            cpu["cnn"].append(time.process_time() - c)
+            t, c = time.perf_counter(), time.process_time()
             scores = material.decision_scores([desc.crop], emb if material.used_cnn_ else None)
             per["material"].append(time.perf_counter() - t)
-            t = time.perf_counter()
+            cpu["material"].append(time.process_time() - c)
+            t, c = time.perf_counter(), time.process_time()
             assemble_vector(desc, books, scores[0], groups, params)
             per["assemble"].append(time.perf_counter() - t)
+            cpu["assemble"].append(time.process_time() - c)
 
-    stack = sum(np.mean(per[s]) for s in ("read", "segment", "describe", "cnn", "material", "assemble"))
+    stages = ("read", "segment", "describe", "cnn", "material", "assemble")
+    stack = sum(np.mean(per[s]) for s in stages)
+    stack_cpu = sum(np.mean(cpu[s]) for s in stages)
     print(f"features on {len(descs)} doa-rgbd captures, one core (CNN: {reason})")
-    print(f"whole stack: {stack:.3f} s per capture (target <= 0.5 s)")
+    print(f"whole stack: {stack:.3f} s wall, {stack_cpu:.3f} s CPU per capture (target <= 0.5 s; "
+          f"wall includes waiting for a busy machine: load average {os.getloadavg()[0]:.1f})")
     for name in ("read", "segment", "describe", "volume", "shape_primitive", "elongation", "dimensions",
                  "pixel_histograms", "fpfh_r5cm", "fpfh_r2cm", "fpfh_r6cm", "hog", "cnn", "material", "assemble"):
         values = np.array(per[name])
         indent = "    " if name in descs[0].seconds else "  "
-        print(f"{indent}{name:<18} mean {values.mean():.4f} s   median {np.median(values):.4f} s")
+        extra = f"   CPU {np.mean(cpu[name]):.4f} s" if name in cpu else ""
+        print(f"{indent}{name:<18} mean {values.mean():.4f} s   median {np.median(values):.4f} s{extra}")
     print(f"one-off: codebooks {codebook_s:.2f} s, material classifier ({len(keep)} images) {material_fit_s:.2f} s")
     print(f"median object points {int(np.median([d.n_points for d in descs]))}")
 

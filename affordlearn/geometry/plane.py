@@ -48,11 +48,14 @@ def fit_table_plane(
         ``[a, b, c, d]`` with unit normal ``(a, b, c)`` pointing towards the camera (d > 0).
     inliers : ndarray (n,) bool
     """
-    xyz = np.asarray(xyz, dtype=np.float64)
+    xyz = np.asarray(xyz)
+    if xyz.dtype not in (np.float32, np.float64):
+        xyz = xyz.astype(np.float64)
     if len(xyz) < 3:
         raise ValueError(f"need at least 3 points to fit a plane, got {len(xyz)}")
     rng = np.random.default_rng(seed)
     sample = xyz if len(xyz) <= max_points else xyz[rng.choice(len(xyz), max_points, replace=False)]
+    sample = sample.astype(np.float64)
     tri = sample[rng.integers(0, len(sample), size=(iterations, 3))]
     normals = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     norm = np.linalg.norm(normals, axis=1)
@@ -82,13 +85,19 @@ def fit_table_plane(
         normal = vt[2]
         n, d = _orient_towards_camera(normal[None], np.array([-normal @ centre]))
         plane = np.append(n[0], d[0])
-    inliers = np.abs(xyz @ plane[:3] + plane[3]) < distance_m
+    inliers = np.abs(height_above_plane(xyz, plane)) < distance_m
     return plane, inliers
 
 
 def height_above_plane(xyz: np.ndarray, plane: np.ndarray) -> np.ndarray:
-    """Signed distance of every point to the plane, positive on the camera's side."""
-    return np.asarray(xyz, dtype=np.float64) @ plane[:3] + plane[3]
+    """Signed distance of every point to the plane, positive on the camera's side.
+
+    Computed in the points' precision (float32 clouds stay float32: millimetres are plenty).
+    """
+    xyz = np.asarray(xyz)
+    if xyz.dtype == np.float32:
+        return xyz @ plane[:3].astype(np.float32) + np.float32(plane[3])
+    return xyz.astype(np.float64) @ plane[:3] + plane[3]
 
 
 def table_frame(plane: np.ndarray) -> np.ndarray:

@@ -97,8 +97,13 @@ def fit_surface_offset(
 
 
 def _poly_design(u: np.ndarray, v: np.ndarray, degree: int) -> np.ndarray:
-    cols = [u**i * v**j for i in range(degree + 1) for j in range(degree + 1 - i)]
-    return np.stack(cols, axis=1)
+    out = np.empty((len(u), (degree + 1) * (degree + 2) // 2), dtype=u.dtype)
+    k = 0
+    for i in range(degree + 1):
+        for j in range(degree + 1 - i):
+            out[:, k] = u**i * v**j
+            k += 1
+    return out
 
 
 def surface_offset(xyz: np.ndarray, plane: np.ndarray, coef: np.ndarray) -> np.ndarray:
@@ -106,8 +111,10 @@ def surface_offset(xyz: np.ndarray, plane: np.ndarray, coef: np.ndarray) -> np.n
     if len(coef) == 1:
         return np.full(len(xyz), float(coef[0]))
     degree = int(round((np.sqrt(8 * len(coef) + 1) - 3) / 2))
-    uv = np.asarray(xyz, dtype=np.float64) @ table_frame(plane)[:2].T
-    return _poly_design(uv[:, 0], uv[:, 1], degree) @ coef
+    xyz = np.asarray(xyz)
+    dtype = np.float32 if xyz.dtype == np.float32 else np.float64
+    uv = xyz.astype(dtype, copy=False) @ table_frame(plane)[:2].T.astype(dtype)
+    return _poly_design(uv[:, 0], uv[:, 1], degree) @ coef.astype(dtype)
 
 
 def _enclosed_holes(
@@ -181,14 +188,18 @@ def fill_enclosed(mask: np.ndarray) -> np.ndarray:
     return np.where(enclosed | (mask > 0), 255, 0).astype(np.uint8)
 
 
-def table_colour_distance(lab: np.ndarray, table_pixels: np.ndarray, trim: float = 0.9) -> np.ndarray:
+def table_colour_distance(
+    lab: np.ndarray, table_pixels: np.ndarray, trim: float = 0.9, where: np.ndarray | None = None
+) -> np.ndarray:
     """Mahalanobis distance (in table standard deviations) of every pixel's CIELab colour to the table's.
+
+    With ``where`` (H x W bool), only those pixels are computed; the others are 0.
 
     The table's colour is a Gaussian fitted to the table pixels with the least typical
     ``1 - trim`` of them trimmed twice (objects lying flat are among the plane's inliers).
     """
     colours = lab[table_pixels[:, 0], table_pixels[:, 1]].astype(np.float64)
-    colours = colours[:: max(1, len(colours) // 20000)]
+    colours = colours[:: max(1, len(colours) // 5000)]  # a regular subsample fixes 9 numbers well
     mean = np.median(colours, axis=0)
     cov = np.cov((colours - mean).T) + 1e-6 * np.eye(3)
     for _ in range(2):
@@ -198,8 +209,12 @@ def table_colour_distance(lab: np.ndarray, table_pixels: np.ndarray, trim: float
         cov = np.cov(colours[keep].T) + 1.0 * np.eye(3)  # +1: JPEG quantisation floor
     # Whiten with the Cholesky factor of the precision: d^2 = ||(c - mean) W||^2.
     whiten = np.linalg.cholesky(np.linalg.inv(cov)).astype(np.float32)
-    diff = lab.reshape(-1, 3).astype(np.float32) - mean.astype(np.float32)
-    return np.linalg.norm(diff @ whiten, axis=1).reshape(lab.shape[:2])
+    if where is None:
+        where = np.ones(lab.shape[:2], dtype=bool)
+    diff = lab[where].astype(np.float32) - mean.astype(np.float32)
+    out = np.zeros(lab.shape[:2], dtype=np.float32)
+    out[where] = np.sqrt(np.einsum("ij,ij->i", diff @ whiten, diff @ whiten))
+    return out
 
 
 def rays_to_surface(
@@ -222,8 +237,8 @@ def segment_object(
     *,
     depth_max_m: float | None = None,
     plane_distance_m: float = 0.01,
-    plane_iterations: int = 300,
-    plane_max_points: int = 8000,
+    plane_iterations: int = 200,
+    plane_max_points: int = 6000,
     min_facing_cos: float = 0.3,
     table_surface: str = "quadratic",
     min_height_m: float = 0.01,
@@ -269,10 +284,11 @@ def segment_object(
     if n_valid < 100:
         raise SegmentationError(f"only {n_valid} valid depth readings, too few for a table plane")
     rows, cols = np.nonzero(valid)
-    ray = np.stack(
-        [(cols - k["cx"]) / k["fx"], (rows - k["cy"]) / k["fy"], np.ones(len(rows))], axis=1
-    )
-    xyz = ray * z[rows, cols, None].astype(np.float64)
+    zz = z[rows, cols]
+    xyz = np.empty((len(rows), 3), dtype=np.float32)
+    xyz[:, 0] = (cols - np.float32(k["cx"])) * (zz / np.float32(k["fx"]))
+    xyz[:, 1] = (rows - np.float32(k["cy"])) * (zz / np.float32(k["fy"]))
+    xyz[:, 2] = zz
     try:
         plane, inliers = fit_table_plane(
             xyz, plane_distance_m, plane_iterations, seed, plane_max_points, min_facing_cos
@@ -311,7 +327,6 @@ def segment_object(
             rgb = cv2.resize(rgb, (shape[1], shape[0]), interpolation=cv2.INTER_AREA)
         lab = cv2.cvtColor(rgb, cv2.COLOR_RGB2LAB)
         table_pix = np.stack([rows[inliers], cols[inliers]], axis=1)
-        distance = table_colour_distance(lab, table_pix)
         # Only on the table itself (its inliers, dropout closed), away from its edges, and not
         # within the colour-depth misregistration of tall objects (their colour would spill).
         footprint = np.zeros(shape, dtype=np.uint8)
@@ -334,7 +349,8 @@ def segment_object(
         inner = (x > 0) & (y > 0) & (x + bw < shape[1]) & (y + bh < shape[0])
         inner[0] = False
         low = (valid & (height_img < grow_height_m)) | inner[miss_lab]
-        stands_out = (distance > colour_sigma) & (footprint > 0) & low
+        where = (footprint > 0) & low
+        stands_out = table_colour_distance(lab, table_pix, where=where) > colour_sigma
         flat |= cv2.morphologyEx(stands_out.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
     if flat.any():
         n_flat, flat_lab, flat_stats, _ = cv2.connectedComponentsWithStats(flat.astype(np.uint8), connectivity=8)

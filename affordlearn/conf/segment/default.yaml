@@ -2,8 +2,8 @@
 depth_max_m: null            # readings beyond it are missing; null = intrinsics.json's depth_max_m
 plane:
   distance_m: 0.01           # RANSAC inlier distance
-  iterations: 300            # 3-point hypotheses (vectorised, seeded by `seed`)
-  max_points: 8000           # hypotheses are scored on a seeded subsample
+  iterations: 200            # 3-point hypotheses (vectorised, seeded by `seed`)
+  max_points: 6000           # hypotheses are scored on a seeded subsample
   min_facing_cos: 0.3        # the plane normal must face the camera (rejects walls seen edge-on)
 table_surface: quadratic     # quadratic | plane: heights above a fitted cloth surface, or the plane
 min_height_m: 0.01           # object seeds: points 1-50 cm above the table
