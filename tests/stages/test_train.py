@@ -11,6 +11,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _evaluation_fakes as fakes  # noqa: E402
 
+from affordlearn import artifacts  # noqa: E402
 from affordlearn.errors import AffordlearnError  # noqa: E402
 from affordlearn.stages import train  # noqa: E402
 
@@ -125,3 +126,28 @@ def test_unknown_affordance_lists_the_valid_ones():
     assert proc.returncode == 2
     assert proc.stderr.strip().count("\n") == 0 and "valid affordances: containing" in proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("launcher, plugin", [("local", "hydra_plugins.hydra_submitit_launcher"),
+                                              ("joblib", "hydra_plugins.hydra_joblib_launcher")])
+def test_multirun_sweep_over_affordances(tmp_path, launcher, plugin):
+    """`affordlearn train -m +affordance=stirring,pouring` through a launcher: one artifact per job."""
+    pytest.importorskip(plugin, reason=f"the {launcher} launcher needs pip install affordlearn[local]")
+    fakes.make_features_artifact(tmp_path)
+    cmd = [sys.executable, "-m", "affordlearn", "train", "-m", "+affordance=stirring,pouring",
+           f"hydra/launcher={launcher}", f"outputs_root={tmp_path}", "split.n_splits=2", "lmca.cs=[1.0]",
+           "lmca.lams=[1.0,10.0]", "lmca.max_iter=60", "n_jobs=1"]
+    if launcher == "joblib":
+        cmd.append("hydra.launcher.n_jobs=2")
+    proc = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    trained = {}
+    for manifest in (tmp_path / "train").glob("*/manifest.json"):
+        art = artifacts.load(tmp_path, "train", manifest.parent.name)
+        trained[tuple(art.config["affordances"])] = art
+    assert set(trained) == {("stirring",), ("pouring",)}
+    for (affordance,), art in trained.items():
+        results = pd.read_csv(art.path / "results.csv")
+        assert list(results["affordance"].unique()) == [affordance] and len(results) == 2
+        assert (art.path / ".hydra" / "overrides.yaml").read_text().count(f"+affordance={affordance}") == 1
