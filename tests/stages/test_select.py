@@ -74,3 +74,13 @@ def test_bad_model_file_names_the_file(tmp_path):
     np.savez(bad, L=np.zeros((25, 3, 5)))
     with pytest.raises(AffordlearnError, match="tool.npz"):
         select.run(fakes.compose("select", pipeline["outputs"]))
+
+
+def test_train_without_features_input_is_a_one_line_error(tmp_path):
+    from affordlearn import artifacts
+
+    outputs = tmp_path / "outputs"
+    orphan = artifacts.produce({"outputs_root": str(outputs)}, "train", config={"orphan": 1}, inputs={},
+                               build=lambda out: (out.dir / "results.csv").write_text("affordance\n"))
+    with pytest.raises(AffordlearnError, match="was not built from any features artifact"):
+        select.run(fakes.compose("select", outputs, [f"inputs.train={orphan.key}"]))
