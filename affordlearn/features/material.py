@@ -274,8 +274,9 @@ class MaterialClassifier:
         signs = np.sign(components[np.arange(len(components)), np.argmax(np.abs(components), axis=1)])
         self.pca_components_ = components * signs[:, None]
         projected = centred @ self.pca_components_.T
+        # float32 EM is 2-3x faster; the fitted parameters are kept (and used) in float64.
         gmm = GaussianMixture(n_components=self.n_gmm, covariance_type="diag", reg_covar=1e-4,
-                              max_iter=100, random_state=seed).fit(projected)
+                              max_iter=100, random_state=seed).fit(projected.astype(np.float32))
         self.gmm_weights_ = gmm.weights_.astype(np.float64)
         self.gmm_means_ = gmm.means_.astype(np.float64)
         self.gmm_variances_ = gmm.covariances_.astype(np.float64)
