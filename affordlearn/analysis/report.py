@@ -59,15 +59,17 @@ def code(text: str) -> Block:
 
 
 _BOLD = re.compile(r"\*\*(.+?)\*\*")
+_ITALIC = re.compile(r"(?<![\w*])\*(?!\s)([^*]+?)\*(?![\w*])")
 _CODE = re.compile(r"`([^`]+)`")
 _LINK = re.compile(r"\[([^\]]+)\]\(([^)\s]+)\)")
 
 
 def inline_markdown_to_html(text: str) -> str:
-    """Escape HTML, then turn ``**bold**``, ```code``` and ``[text](url)`` into tags."""
+    """Escape HTML, then turn ``**bold**``, ``*italic*``, ```code``` and ``[text](url)`` into tags."""
     out = html.escape(text, quote=False)
     out = _CODE.sub(r"<code>\1</code>", out)
     out = _BOLD.sub(r"<b>\1</b>", out)
+    out = _ITALIC.sub(r"<i>\1</i>", out)
     return _LINK.sub(r'<a href="\2">\1</a>', out)
 
 

@@ -51,3 +51,9 @@ def test_html_falls_back_to_preformatted_text_for_a_broken_table():
 def test_unknown_block_kind():
     with pytest.raises(ValueError):
         doc.render_markdown("t", [doc.Block("video")])
+
+
+def test_inline_markdown():
+    assert doc.inline_markdown_to_html("*Title*: 2 * 3 = 6") == "<i>Title</i>: 2 * 3 = 6"
+    assert doc.inline_markdown_to_html("**bold** <tag>") == "<b>bold</b> &lt;tag&gt;"
+    assert doc.inline_markdown_to_html("[paper](https://x.org/a)") == '<a href="https://x.org/a">paper</a>'
