@@ -108,15 +108,23 @@ def target_neighbors(X, y, n_neighbors):
     -------
     targets : ndarray of shape (N, k), int
         Row i holds the indices of the k nearest points j != i with y[j] == y[i],
-        nearest first (ties broken by index, so the result is deterministic).
+        nearest first (equal distances in index order; which of several points
+        tied with the k-th is kept is deterministic but unspecified).
     """
     sq_norms = np.einsum("ij,ij->i", X, X)
     dist = sq_norms[:, None] + sq_norms[None, :] - 2.0 * (X @ X.T)
     other_class = y[:, None] != y[None, :]
     dist[other_class] = np.inf
     np.fill_diagonal(dist, np.inf)
-    targets = np.argsort(dist, axis=1, kind="stable")[:, :n_neighbors]
-    if not np.isfinite(np.take_along_axis(dist, targets, axis=1)).all():
+    k = min(n_neighbors, dist.shape[1] - 1)
+    # the k smallest per row (a partial sort), then ordered by (distance, index)
+    nearest = np.argpartition(dist, k - 1, axis=1)[:, :k] if k > 0 else np.zeros((len(y), 0), int)
+    nearest_dist = np.take_along_axis(dist, nearest, axis=1)
+    order = np.lexsort((nearest, nearest_dist), axis=1)
+    targets = np.take_along_axis(nearest, order, axis=1)
+    if targets.shape[1] < n_neighbors or not np.isfinite(
+        np.take_along_axis(dist, targets, axis=1)
+    ).all():
         raise ValueError(f"a class has fewer than n_neighbors + 1 = {n_neighbors + 1} members")
     return targets
 
@@ -178,76 +186,113 @@ class TripletProblem:
 _EMPTY_GZ = np.zeros((0, 0))
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=True)
 def _objective_kernel(Z, targets, weights, class_bounds, row_class, c, want_grad, gz):
     """Pull + c * push at Z; with `want_grad`, add ``G @ Z`` into `gz`.
 
     Every pair term a_pq ||z_p - z_q||^2 of the smooth objective contributes
     a_pq (z_p - z_q) to row p of G Z and the opposite to row q, where a_pq is
     its coefficient: w_i (1 + c sum_l h') for target pairs and -c w_i sum_j h'
-    for impostor pairs (SPEC section 5). Each cross-class pair (i, l) is visited
-    once and serves both directions: l as impostor of i, and i as impostor of l.
+    for impostor pairs (SPEC section 5).
+
+    Each cross-class pair (i, l) is visited once and serves both directions (l as
+    impostor of i, i as impostor of l). For every point i of the smaller class
+    the work is a few branch-free passes over the contiguous block of the other
+    class, which the compiler turns into SIMD loops; arrays are kept transposed
+    (d x N, k x N) so that those passes read contiguous memory.
     """
     n, d = Z.shape
     k = targets.shape[1]
     n_classes = class_bounds.shape[0] - 1
-    pull = 0.0
-    push = 0.0
-    # threshold[i, m] = ||z_i - z_T[i,m]||^2 + 1: impostor l violates it by
+    ZT = np.ascontiguousarray(Z.T)
+    # threshold[m, i] = ||z_i - z_T[i,m]||^2 + 1: impostor l violates it by
     # threshold - ||z_i - z_l||^2 when that is positive.
-    threshold = np.empty((n, k))
-    widest = np.empty(n)
-    target_coef = np.empty((n, k))
+    threshold = np.empty((k, n))
+    target_coef = np.zeros((k, n))  # c * sum_l w_i h'(margin) per target pair
+    gzT = np.zeros((d, n))
+    pull = 0.0
     for i in range(n):
-        widest[i] = -np.inf
         for m in range(k):
             j = targets[i, m]
             dist = 0.0
             for a in range(d):
-                diff = Z[i, a] - Z[j, a]
+                diff = ZT[a, i] - ZT[a, j]
                 dist += diff * diff
             pull += weights[i] * dist
-            threshold[i, m] = dist + 1.0
-            target_coef[i, m] = weights[i]
-            if threshold[i, m] > widest[i]:
-                widest[i] = threshold[i, m]
+            threshold[m, i] = dist + 1.0
+    push = 0.0
     if c != 0.0:
+        longest = 0
+        for b in range(n_classes):
+            longest = max(longest, class_bounds[b + 1] - class_bounds[b])
+        dist = np.empty(longest)
+        pair_coef = np.empty(longest)
         for class_a in range(n_classes):
             for class_b in range(class_a + 1, n_classes):
-                for i in range(class_bounds[class_a], class_bounds[class_a + 1]):
-                    for l in range(class_bounds[class_b], class_bounds[class_b + 1]):
-                        dist = 0.0
+                # rows from the smaller class, inner passes over the larger one
+                small, large = class_a, class_b
+                if class_bounds[small + 1] - class_bounds[small] > (
+                    class_bounds[large + 1] - class_bounds[large]
+                ):
+                    small, large = large, small
+                start, stop = class_bounds[large], class_bounds[large + 1]
+                width = stop - start
+                for i in range(class_bounds[small], class_bounds[small + 1]):
+                    w_i = weights[i]
+                    for q in range(width):
+                        dist[q] = 0.0
+                        pair_coef[q] = 0.0
+                    for a in range(d):
+                        z = ZT[a, i]
+                        for q in range(width):
+                            diff = z - ZT[a, start + q]
+                            dist[q] += diff * diff
+                    for m in range(k):
+                        # l in the large class as impostor of i
+                        t = threshold[m, i]
+                        loss = 0.0
+                        slopes = 0.0
+                        for q in range(width):
+                            margin = t - dist[q]
+                            slope = min(max(margin, 0.0), 1.0)
+                            # smooth hinge h = slope * (margin - slope / 2)
+                            loss += slope * (margin - 0.5 * slope)
+                            slopes += slope
+                            pair_coef[q] += w_i * slope
+                        push += w_i * loss
+                        target_coef[m, i] += c * w_i * slopes
+                        # i as impostor of l in the large class
+                        loss = 0.0
+                        for q in range(width):
+                            l = start + q
+                            margin = threshold[m, l] - dist[q]
+                            slope = min(max(margin, 0.0), 1.0)
+                            w_l = weights[l]
+                            loss += w_l * slope * (margin - 0.5 * slope)
+                            target_coef[m, l] += c * w_l * slope
+                            pair_coef[q] += w_l * slope
+                        push += loss
+                    if want_grad:
                         for a in range(d):
-                            diff = Z[i, a] - Z[l, a]
-                            dist += diff * diff
-                        pair_coef = 0.0
-                        for row in (i, l):
-                            if dist >= widest[row]:
-                                continue  # outside every margin of row: h = h' = 0
-                            w = weights[row]
-                            slope_sum = 0.0
-                            for m in range(k):
-                                margin = threshold[row, m] - dist
-                                if margin > 0.0:
-                                    slope = margin if margin < 1.0 else 1.0
-                                    # smooth hinge h = slope * (margin - slope / 2)
-                                    push += w * slope * (margin - 0.5 * slope)
-                                    target_coef[row, m] += c * w * slope
-                                    slope_sum += slope
-                            pair_coef -= c * w * slope_sum
-                        if want_grad and pair_coef != 0.0:
-                            for a in range(d):
-                                g = pair_coef * (Z[i, a] - Z[l, a])
-                                gz[i, a] += g
-                                gz[l, a] -= g
+                            z = ZT[a, i]
+                            total = 0.0
+                            for q in range(width):
+                                g = -c * pair_coef[q] * (z - ZT[a, start + q])
+                                total += g
+                                gzT[a, start + q] -= g
+                            gzT[a, i] += total
     if want_grad:
         for i in range(n):
             for m in range(k):
                 j = targets[i, m]
+                coef = weights[i] + target_coef[m, i]
                 for a in range(d):
-                    g = target_coef[i, m] * (Z[i, a] - Z[j, a])
-                    gz[i, a] += g
-                    gz[j, a] -= g
+                    g = coef * (ZT[a, i] - ZT[a, j])
+                    gzT[a, i] += g
+                    gzT[a, j] -= g
+        for i in range(n):
+            for a in range(d):
+                gz[i, a] += gzT[a, i]
     return pull + c * push
 
 

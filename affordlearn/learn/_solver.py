@@ -152,7 +152,7 @@ def _project(X, L, out):
             out[i, row] = acc
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=True)
 def _value_and_grad(X, Z, targets, weights, class_bounds, row_class, c, gz, grad):
     """Smooth objective at Z = X L^T; writes its gradient 2 (G Z)^T X into grad."""
     gz[:] = 0.0
