@@ -14,8 +14,9 @@ materials". Here:
 4. Improved Fisher vector (Perronnin, Sanchez and Mensink, ECCV 2010): gradients of the
    log-likelihood with respect to the means and variances, normalised by the Fisher information,
    then signed square root ("power" normalisation) and L2 normalisation.
-5. Concatenated with the L2-normalised CNN embedding of the image when an embedder is given
-   (MobileNetV2 from the ONNX Model Zoo instead of the paper's re-trained GoogLeNet).
+5. Concatenated with the L2-normalised CNN embedding of the image, times ``cnn_weight``, when
+   an embedder is given (MobileNetV2 from the ONNX Model Zoo instead of the paper's re-trained
+   GoogLeNet).
 6. One-vs-rest ``LinearSVC`` (optionally on standardised inputs); its decision values are the
    material scores.
 
@@ -199,10 +200,14 @@ class MaterialClassifier:
     sift_step, sift_bin_sizes, max_side : see :func:`dense_sift`.
     svm_c : float
         LinearSVC regularisation.
+    cnn_weight : float
+        Norm of the CNN block beside the unit-norm Fisher vector. The embedding is the stronger
+        cue on real photos: 5-fold accuracy on materials-trashnet was 0.75-0.77 with weight 1,
+        0.79-0.82 with 1.5 and 0.80-0.81 with 2 (FV alone 0.57-0.60, CNN alone 0.79).
     standardize : bool
         Standardise every input dimension before the SVMs. Off by default: the Fisher vector
         and the embedding are L2-normalised already, and on materials-trashnet standardising
-        lowered 5-fold accuracy (0.80 -> 0.80 with CNN, 0.63 -> 0.61 without). When off, the
+        lowered 5-fold accuracy (0.82 -> 0.80 with CNN, 0.63 -> 0.61 without). When off, the
         stored scaler is the identity (mean 0, scale 1).
     max_descriptors : int
         Descriptors subsampled (seeded) from the training images to fit PCA and the GMM.
@@ -224,7 +229,8 @@ class MaterialClassifier:
 
     def __init__(self, n_pca: int = 64, n_gmm: int = 32, sift_step: int = 8,
                  sift_bin_sizes: tuple[int, ...] = (4, 6, 8), max_side: int = 256, svm_c: float = 1.0,
-                 max_descriptors: int = 20000, standardize: bool = False):
+                 max_descriptors: int = 20000, cnn_weight: float = 2.0,
+                 standardize: bool = False):
         self.n_pca = n_pca
         self.n_gmm = n_gmm
         self.sift_step = sift_step
@@ -232,6 +238,7 @@ class MaterialClassifier:
         self.max_side = max_side
         self.svm_c = svm_c
         self.max_descriptors = max_descriptors
+        self.cnn_weight = cnn_weight
         self.standardize = standardize
         self.embedder = None
         self.skipped_: list[tuple[str, str]] = []
@@ -307,7 +314,7 @@ class MaterialClassifier:
             for d in descriptors])
         if not self.used_cnn_:
             return fvs
-        return np.hstack([fvs, _l2_rows(embeddings)])
+        return np.hstack([fvs, self.cnn_weight * _l2_rows(embeddings)])
 
     def decision_scores(self, crops: list[np.ndarray], embeddings: np.ndarray | None = None) -> np.ndarray:
         """SVM decision values (float64, n x n_classes, columns ``classes_``) of uint8 RGB crops.
@@ -350,7 +357,8 @@ class MaterialClassifier:
         """Write every fitted array and setting to ``path`` (NPZ, loadable with allow_pickle=False)."""
         params = {"n_pca": self.n_pca, "n_gmm": self.n_gmm, "sift_step": self.sift_step,
                   "sift_bin_sizes": list(self.sift_bin_sizes), "max_side": self.max_side, "svm_c": self.svm_c,
-                  "max_descriptors": self.max_descriptors, "standardize": self.standardize}
+                  "max_descriptors": self.max_descriptors,
+                  "cnn_weight": self.cnn_weight, "standardize": self.standardize}
         np.savez(
             path, format_version=np.array(_MODEL_FORMAT), params=np.array(json.dumps(params)),
             classes=np.array(self.classes_, dtype=str), used_cnn=np.array(self.used_cnn_),
