@@ -310,9 +310,9 @@ def single_blas_thread():
 CONTINUATION = (1e-2, 1e-1)
 # The warm-up solutions are discarded and only need to bring L near a
 # discriminative map, so they are solved loosely and briefly (on the benchmark
-# data, 30 iterations per stage gave the same F1 and support as 300).
+# data, 20 iterations per stage gave the same F1 and support as 300).
 _WARMUP_TOL = 1e-3
-_WARMUP_MAX_ITER = 30
+_WARMUP_MAX_ITER = 20
 
 
 def solve_path(X, problem, start, *, c, lams, max_iter, tol, cold):
