@@ -35,15 +35,18 @@ DOA = ROOT.parent / "shared" / "data" / "doa-rgbd"
 
 def segment_folder(root: Path, pairs: list[tuple[str, Path, Path]]):
     k = check_intrinsics(json.loads((root / "intrinsics.json").read_text()), str(root / "intrinsics.json"))
-    results, seconds = {}, []
+    results, seconds, cpu = {}, [], []
     for name, rgb_path, depth_path in pairs:
         depth, rgb = read_depth(depth_path), read_rgb(rgb_path)
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         try:
             results[name] = segment_object(depth, k, rgb=rgb)
         except SegmentationError as err:
             results[name] = str(err)
         seconds.append(time.perf_counter() - t)
+        cpu.append(time.process_time() - c)
+    # CPU time is what one core spends; wall time also counts waiting on a busy machine.
+    print(f"  ({len(pairs)} captures: CPU {np.mean(cpu):.3f} s/capture, load average {os.getloadavg()[0]:.1f})")
     return results, np.array(seconds)
 
 
@@ -57,7 +60,7 @@ def bench_doa() -> None:
     longest = np.array([table_aligned_box(r.xyz, r.plane)[0][0] if not isinstance(r, str) else 0.0
                         for r in results.values()])
     ok = (longest >= 0.05) & (longest <= 0.60)
-    print(f"doa-rgbd: {len(pairs)} captures, {seconds.mean():.3f} s/capture (median {np.median(seconds):.3f}), "
+    print(f"doa-rgbd: {len(pairs)} captures, wall {seconds.mean():.3f} s/capture (median {np.median(seconds):.3f}), "
           f"object 5-60 cm long: {ok.sum()}/{len(ok)} = {100 * ok.mean():.1f} % (target >= 95 %), "
           f"median longest side {np.median(longest[ok]) * 100:.1f} cm")
 
@@ -93,7 +96,7 @@ def bench_synth(outputs_root: Path) -> None:
         pred = res.mask > 0
         ious.append((pred & true_mask).sum() / max((pred | true_mask).sum(), 1))
     ious = np.array(ious)
-    print(f"synth: {len(ious)} captures, {seconds.mean():.3f} s/capture, mask IoU median {np.median(ious):.3f} "
+    print(f"synth: {len(ious)} captures, wall {seconds.mean():.3f} s/capture, mask IoU median {np.median(ious):.3f} "
           f"(target >= 0.85), above 0.6: {100 * (ious > 0.6).mean():.1f} % (target >= 95 %), "
           f"skipped {sum(isinstance(r, str) for r in results.values())}")
     worst = np.argsort(ious)[:5]

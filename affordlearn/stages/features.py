@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import cv2
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
@@ -114,8 +115,6 @@ def describe_one(task: dict[str, Any]):
     try:
         with np.load(task["points"], allow_pickle=False) as data:
             xyz, pixel, plane = data["xyz"], data["pixel"], data["plane"]
-        import cv2
-
         mask = cv2.imread(task["mask"], cv2.IMREAD_UNCHANGED)
         if mask is None:
             return f"{task['mask']}: cannot read mask"
@@ -128,6 +127,8 @@ def describe_one(task: dict[str, Any]):
         return describe_capture(xyz, pixel, plane, rgb, mask, task["params"], task["seed"])
     except ValueError as err:
         return f"{task['points']}: {err}"
+    except (RuntimeError, cv2.error) as err:  # open3d / OpenCV on a degenerate cloud or image
+        return f"{task['points']}: feature extraction failed ({str(err).strip().splitlines()[-1]})"
 
 
 def run(cfg: DictConfig) -> artifacts.Artifact:

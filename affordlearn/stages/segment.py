@@ -122,8 +122,8 @@ def segment_capture(task: dict[str, Any]) -> dict[str, Any]:
         return out
     try:
         seg = segment_object(depth, task["intrinsics"], rgb=rgb, **task["kwargs"])
-    except SegmentationError as err:
-        out["reason"] = f"{task['depth']}: {err}"
+    except (SegmentationError, cv2.error) as err:
+        out["reason"] = f"{task['depth']}: {str(err).strip().splitlines()[-1]}"
         out["thumb"] = mask_thumbnail(rgb, None, f"{task['capture']} skipped", task["thumb_width"])
         return out
     sides = table_aligned_box(seg.xyz, seg.plane)[0]
