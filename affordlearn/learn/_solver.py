@@ -153,16 +153,25 @@ def _project(X, L, out):
 
 
 @njit(cache=True, fastmath=True)
-def _value_and_grad(X, Z, targets, weights, class_bounds, row_class, c, gz, grad):
-    """Smooth objective at Z = X L^T; writes its gradient 2 (G Z)^T X into grad."""
-    gz[:] = 0.0
-    value = _objective_kernel(Z, targets, weights, class_bounds, row_class, c, True, gz)
+def _backproject(gz, X, grad):
+    """grad = 2 (G Z)^T X, the gradient of the smooth part with respect to L."""
     grad[:] = 0.0
     for i in range(X.shape[0]):
         for row in range(grad.shape[0]):
             g = 2.0 * gz[i, row]
             for col in range(X.shape[1]):
                 grad[row, col] += g * X[i, col]
+
+
+def _value_and_grad(X, Z, targets, weights, class_bounds, row_class, c, gz, grad):
+    """Smooth objective at Z = X L^T; writes its gradient 2 (G Z)^T X into grad.
+
+    Two compiled calls rather than one: a compiled caller would inline, and so
+    compile a second time, the objective kernel.
+    """
+    gz[:] = 0.0
+    value = _objective_kernel(Z, targets, weights, class_bounds, row_class, c, True, gz)
+    _backproject(gz, X, grad)
     return value
 
 
