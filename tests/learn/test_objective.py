@@ -99,3 +99,15 @@ def test_target_neighbors_are_nearest_same_class_points():
     assert targets[0].tolist() == [1, 2]
     assert targets[3].tolist() == [5, 4]
     assert targets[4].tolist() == [5, 3]
+
+
+def test_compiled_proximal_step_is_the_group_soft_threshold():
+    from affordlearn.learn._solver import _prox_step
+
+    rng = np.random.default_rng(3)
+    Y, grad = rng.normal(size=(3, 40)), rng.normal(size=(3, 40))
+    out = np.empty_like(Y)
+    _prox_step(Y, grad, 0.1, 12.0, out)
+    expected = group_soft_threshold(Y - 0.1 * grad, 1.2)
+    assert np.allclose(out, expected, rtol=0, atol=1e-14)
+    assert 0 < np.sum(np.all(out == 0, axis=0)) < 40
