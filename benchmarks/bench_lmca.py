@@ -47,20 +47,21 @@ import numpy as np
 import sklearn
 from metric_learn import LMNN
 folder = Path(sys.argv[1])
-times = []
+times, cpu_times = [], []
 for split in range(int(sys.argv[2])):
     X_train = np.load(folder / f"X_train_{split}.npy")
     y_train = np.load(folder / f"y_train_{split}.npy")
     X_test = np.load(folder / f"X_test_{split}.npy")
     lmnn = LMNN(n_components=3, n_neighbors=3, random_state=0)
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         lmnn.fit(X_train, y_train)
     times.append(time.perf_counter() - start)
+    cpu_times.append(time.process_time() - cpu)
     np.save(folder / f"Z_train_{split}.npy", lmnn.transform(X_train))
     np.save(folder / f"Z_test_{split}.npy", lmnn.transform(X_test))
-json.dump({"seconds": times, "sklearn": sklearn.__version__}, open(folder / "lmnn.json", "w"))
+json.dump({"seconds": times, "cpu": cpu_times, "sklearn": sklearn.__version__}, open(folder / "lmnn.json", "w"))
 """
 
 
@@ -162,7 +163,7 @@ def run_lmnn(data, folder: Path):
         (np.load(folder / f"Z_train_{s}.npy"), np.load(folder / f"Z_test_{s}.npy"))
         for s in range(len(data))
     ]
-    return (report["seconds"], projections), ""
+    return (report["seconds"], report["cpu"], projections), ""
 
 
 def main() -> None:
@@ -215,14 +216,18 @@ def main() -> None:
     with tempfile.TemporaryDirectory(prefix="bench-lmca-") as folder:
         lmnn, reason = run_lmnn(data, Path(folder))
     if lmnn is not None:
-        seconds, projections = lmnn
+        seconds, cpu_seconds, projections = lmnn
         rows["LMNN"]["wall"] = seconds
+        rows["LMNN"]["cpu"] = cpu_seconds
         for (Z_train, Z_test), (_, y_train, _, y_test) in zip(projections, data):
             rows["LMNN"]["f1"].append(knn_f1(Z_train, y_train, Z_test, y_test))
 
     lmca_time = float(np.median(rows["LMCA"]["wall"]))
+    lmca_cpu = float(np.median(rows["LMCA"]["cpu"]))
     print()
-    print(f"{'method':<48} {'median s/fit':>12} {'cpu s/fit':>10} {'x LMCA':>8} "
+    print("times: median over splits; 'x LMCA' = ratio to one LMCA fit (wall, and cpu time,")
+    print("which is the fairer figure when other jobs share the cores)")
+    print(f"{'method':<48} {'median s/fit':>12} {'cpu s/fit':>10} {'x LMCA':>7} {'cpu x':>6} "
           f"{'median F1':>10} {'mean F1':>8}")
     labels = {
         "LMCA": "LMCA-R, one cold fit at the CV-chosen (c, lam)",
@@ -234,9 +239,9 @@ def main() -> None:
         if not row["f1"]:
             continue
         wall = float(np.median(row["wall"]))
-        cpu = f"{np.median(row['cpu']):.4f}" if row["cpu"] else "-"
-        print(f"{labels[name]:<48} {wall:>12.4f} {cpu:>10} {wall / lmca_time:>8.1f} "
-              f"{np.median(row['f1']):>10.3f} {np.mean(row['f1']):>8.3f}")
+        cpu = float(np.median(row["cpu"])) if row["cpu"] else float("nan")
+        print(f"{labels[name]:<48} {wall:>12.4f} {cpu:>10.4f} {wall / lmca_time:>7.1f} "
+              f"{cpu / lmca_cpu:>6.1f} {np.median(row['f1']):>10.3f} {np.mean(row['f1']):>8.3f}")
     if lmnn is None:
         print(f"LMNN: not run: {reason}")
     print()

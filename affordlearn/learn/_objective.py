@@ -248,30 +248,39 @@ def _objective_kernel(Z, targets, weights, class_bounds, row_class, c, want_grad
                             diff = z - ZT[a, start + q]
                             dist[q] += diff * diff
                     for m in range(k):
-                        # l in the large class as impostor of i
+                        # l in the large class as impostor of i, then i as
+                        # impostor of l; smooth hinge h = slope * (margin - slope / 2)
                         t = threshold[m, i]
-                        loss = 0.0
+                        loss_i = 0.0
+                        loss_l = 0.0
+                        if not want_grad:  # the same passes without coefficients
+                            for q in range(width):
+                                margin = t - dist[q]
+                                slope = min(max(margin, 0.0), 1.0)
+                                loss_i += slope * (margin - 0.5 * slope)
+                            for q in range(width):
+                                margin = threshold[m, start + q] - dist[q]
+                                slope = min(max(margin, 0.0), 1.0)
+                                loss_l += weights[start + q] * slope * (margin - 0.5 * slope)
+                            push += w_i * loss_i + loss_l
+                            continue
                         slopes = 0.0
                         for q in range(width):
                             margin = t - dist[q]
                             slope = min(max(margin, 0.0), 1.0)
-                            # smooth hinge h = slope * (margin - slope / 2)
-                            loss += slope * (margin - 0.5 * slope)
+                            loss_i += slope * (margin - 0.5 * slope)
                             slopes += slope
                             pair_coef[q] += w_i * slope
-                        push += w_i * loss
                         target_coef[m, i] += c * w_i * slopes
-                        # i as impostor of l in the large class
-                        loss = 0.0
                         for q in range(width):
                             l = start + q
                             margin = threshold[m, l] - dist[q]
                             slope = min(max(margin, 0.0), 1.0)
                             w_l = weights[l]
-                            loss += w_l * slope * (margin - 0.5 * slope)
+                            loss_l += w_l * slope * (margin - 0.5 * slope)
                             target_coef[m, l] += c * w_l * slope
                             pair_coef[q] += w_l * slope
-                        push += loss
+                        push += w_i * loss_i + loss_l
                     if want_grad:
                         for a in range(d):
                             z = ZT[a, i]
