@@ -39,17 +39,28 @@ class FpfhGrid:
 
 
 def fpfh_on_grid(
-    xyz: np.ndarray, radius_m: float, voxel_fraction: float = 0.2, normal_radius_voxels: float = 2.0
+    xyz: np.ndarray,
+    radius_m: float,
+    voxel_fraction: float = 0.2,
+    normal_radius_voxels: float = 2.0,
+    max_voxels: int | None = 3000,
 ) -> FpfhGrid:
     """FPFH of radius ``radius_m`` on a voxel grid of ``voxel_fraction * radius_m``.
 
     Normals are estimated on the same grid within ``normal_radius_voxels`` voxels and oriented
-    towards the camera (the origin), so a descriptor does not flip with the PCA sign.
+    towards the camera (the origin), so a descriptor does not flip with the PCA sign. A grid
+    with more than ``max_voxels`` voxels (a large object close to the camera) is coarsened
+    until it fits: the ball keeps its radius, it just holds fewer, sparser neighbours, which
+    bounds the cost per capture.
     """
     import open3d as o3d
 
     voxel = radius_m * voxel_fraction
     centres, point_voxel = voxel_downsample(xyz, voxel)
+    while max_voxels is not None and len(centres) > max_voxels:
+        # A surface's voxel count scales with 1 / voxel^2.
+        voxel *= max(1.05, float(np.sqrt(len(centres) / max_voxels)))
+        centres, point_voxel = voxel_downsample(xyz, voxel)
     normals = estimate_normals(centres, normal_radius_voxels * voxel, max_nn=30)
     if len(centres) < 2:
         return FpfhGrid(np.zeros((len(centres), FPFH_DIM), np.float32), point_voxel, centres, normals)

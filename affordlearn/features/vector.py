@@ -54,6 +54,7 @@ class FeatureParams:
     fpfh_radii_m: tuple[float, ...] = (0.05, 0.02, 0.06)
     fpfh_words: tuple[int, ...] = (40, 20, 40)
     fpfh_voxel_fraction: float = 0.2
+    fpfh_max_voxels: int = 3000
     hog_words: int = 40
     hog_patch_px: int = 96
     crop_pad: float = 0.1
@@ -61,7 +62,7 @@ class FeatureParams:
     primitive_tolerance_m: float = 0.005
     primitive_max_angle_deg: float = 30.0
     primitive_iterations: int = 256
-    primitive_max_points: int = 1500
+    primitive_max_points: int = 1000
     codebook_max_descriptors: int = 20000
     min_points: int = 10
 
@@ -74,6 +75,7 @@ class FeatureParams:
             fpfh_radii_m=tuple(float(r) for r in fpfh["radii_m"]),
             fpfh_words=tuple(int(w) for w in fpfh["words"]),
             fpfh_voxel_fraction=float(fpfh["voxel_fraction"]),
+            fpfh_max_voxels=int(fpfh["max_voxels"]),
             hog_words=int(hog["words"]),
             hog_patch_px=int(hog["patch_px"]),
             crop_pad=float(cfg["crop_pad"]),
@@ -224,7 +226,7 @@ def describe_capture(
     fpfh = {}
     for name, radius in zip(params.fpfh_names, params.fpfh_radii_m):
         t = time.perf_counter()
-        grid = fpfh_on_grid(xyz, radius, params.fpfh_voxel_fraction)
+        grid = fpfh_on_grid(xyz, radius, params.fpfh_voxel_fraction, max_voxels=params.fpfh_max_voxels)
         fpfh[name] = (grid.descriptors, grid.point_voxel)
         seconds[name] = time.perf_counter() - t
     t = time.perf_counter()

@@ -209,7 +209,7 @@ def primitive_scores(
     tolerance_m: float = 0.005,
     max_angle_deg: float = 30.0,
     iterations: int = 256,
-    max_points: int = 1500,
+    max_points: int = 1000,
     seed: int = 0,
 ) -> np.ndarray:
     """``[cylinder, sphere, cuboid]`` inlier fractions on (a subsample of) the object cloud.

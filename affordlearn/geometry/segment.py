@@ -348,7 +348,7 @@ def segment_object(
         x, y, bw, bh = (miss_stats[:, i] for i in range(4))
         inner = (x > 0) & (y > 0) & (x + bw < shape[1]) & (y + bh < shape[0])
         inner[0] = False
-        low = (valid & (height_img < grow_height_m)) | inner[miss_lab]
+        low = (valid & (height_img < min_height_m)) | inner[miss_lab]
         where = (footprint > 0) & low
         stands_out = table_colour_distance(lab, table_pix, where=where) > colour_sigma
         flat |= cv2.morphologyEx(stands_out.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0

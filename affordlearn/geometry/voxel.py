@@ -55,3 +55,4 @@ def estimate_normals(xyz: np.ndarray, radius_m: float, max_nn: int = 30) -> np.n
     flip = np.einsum("ij,ij->i", normals, to_camera) < 0
     normals[flip] *= -1.0
     return normals
+

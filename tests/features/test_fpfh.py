@@ -40,13 +40,24 @@ def test_curved_surface_spreads_the_histograms():
 def test_grid_spacing_and_point_mapping():
     xyz = _plane_points()
     for radius in (0.05, 0.02, 0.06):
-        grid = fpfh_on_grid(xyz, radius, voxel_fraction=0.2)
+        grid = fpfh_on_grid(xyz, radius, voxel_fraction=0.2, max_voxels=None)
         voxel = 0.2 * radius
         assert len(grid.centres) == pytest.approx((0.30 / voxel) ** 2, rel=0.15)
         assert grid.point_voxel.shape == (len(xyz),)
         assert grid.point_voxel.min() == 0 and grid.point_voxel.max() == len(grid.centres) - 1
         # Every point is within its voxel of the voxel centroid.
         assert np.abs(xyz - grid.centres[grid.point_voxel]).max() <= voxel + 1e-9
+
+
+def test_large_grids_are_coarsened_to_the_voxel_cap():
+    xyz = _plane_points()
+    full = fpfh_on_grid(xyz, 0.02, max_voxels=None)  # 4 mm grid: ~5600 voxels
+    capped = fpfh_on_grid(xyz, 0.02, max_voxels=2000)
+    assert len(full.centres) > 5000 and 1000 < len(capped.centres) <= 2000
+    assert capped.point_voxel.max() == len(capped.descriptors) - 1
+    # A plane is a plane at any density: the same single-bin descriptors.
+    peak = capped.descriptors.reshape(-1, 3, 11).max(axis=2) / capped.descriptors.reshape(-1, 3, 11).sum(axis=2)
+    assert np.median(peak) > 0.95
 
 
 def test_radius_search_sees_the_whole_ball():

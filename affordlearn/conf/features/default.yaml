@@ -4,6 +4,7 @@ fpfh:
   radii_m: [0.05, 0.02, 0.06]
   words: [40, 20, 40]        # k-means codebook sizes (= histogram widths)
   voxel_fraction: 0.2        # each radius on its own voxel grid of radius * this
+  max_voxels: 3000           # larger grids are coarsened (caps the cost of big, close objects)
 hog:
   words: 40
   patch_px: 96               # square object patch the HoG blocks tile
@@ -12,7 +13,7 @@ primitives:
   tolerance_m: 0.005         # inlier distance to the surface
   max_angle_deg: 30.0        # inlier normal deviation
   iterations: 256            # hypotheses per primitive (the cuboid uses a quarter)
-  max_points: 1500           # seeded subsample of grid points
+  max_points: 1000           # seeded subsample of grid points
 codebook:
   max_descriptors: 20000     # pooled descriptors are subsampled (seeded) to this for k-means
 crop_pad: 0.1                # image crop margin (material classifier, CNN, HoG patch)
