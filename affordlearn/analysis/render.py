@@ -100,20 +100,28 @@ def dim_image(rgb: np.ndarray, brightness: float = 0.45, saturation: float = 0.3
 
 
 def crop_box(rows: np.ndarray, cols: np.ndarray, image_shape: tuple[int, int], margin: float = 0.25, min_size: int = 64) -> tuple[int, int, int, int]:
-    """(row0, row1, col0, col1) around the points, with a relative margin, square-ish, clipped."""
+    """(row0, row1, col0, col1) around the points, padded by ``margin`` x their larger extent, clipped.
+
+    The padding is the same on both axes, so an elongated object keeps a tight box instead of
+    a square full of table.
+    """
     height, width = image_shape[:2]
     ok = np.isfinite(rows) & np.isfinite(cols)
     if not ok.any():
         return 0, height, 0, width
     r_lo, r_hi = float(rows[ok].min()), float(rows[ok].max())
     c_lo, c_hi = float(cols[ok].min()), float(cols[ok].max())
-    side = max(r_hi - r_lo, c_hi - c_lo) * (1.0 + 2.0 * margin)
-    side = max(side, float(min_size))
-    r_mid, c_mid = (r_lo + r_hi) / 2.0, (c_lo + c_hi) / 2.0
-    r0 = int(np.clip(np.floor(r_mid - side / 2.0), 0, height - 1))
-    c0 = int(np.clip(np.floor(c_mid - side / 2.0), 0, width - 1))
-    r1 = int(np.clip(np.ceil(r_mid + side / 2.0), r0 + 1, height))
-    c1 = int(np.clip(np.ceil(c_mid + side / 2.0), c0 + 1, width))
+    pad = margin * max(r_hi - r_lo, c_hi - c_lo)
+
+    def span(lo: float, hi: float, limit: int) -> tuple[int, int]:
+        half = max((hi - lo) / 2.0 + pad, min_size / 2.0)
+        mid = (lo + hi) / 2.0
+        start = int(np.clip(np.floor(mid - half), 0, limit - 1))
+        stop = int(np.clip(np.ceil(mid + half), start + 1, limit))
+        return start, stop
+
+    r0, r1 = span(r_lo, r_hi, height)
+    c0, c1 = span(c_lo, c_hi, width)
     return r0, r1, c0, c1
 
 

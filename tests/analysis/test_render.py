@@ -54,6 +54,12 @@ def test_dim_and_crop():
     r0, r1, c0, c1 = crop_box(np.array([20.0, 40.0]), np.array([30.0, 50.0]), (80, 100), margin=0.25, min_size=10)
     assert r0 <= 20 and r1 >= 40 and c0 <= 30 and c1 >= 50
     assert (r1 - r0) == pytest.approx(30, abs=2)
+    # an elongated object: the same padding on both axes, no square full of background
+    r0, r1, c0, c1 = crop_box(np.array([40.0, 44.0]), np.array([10.0, 90.0]), (80, 100), margin=0.1, min_size=4)
+    assert (c1 - c0) == pytest.approx(96, abs=2) and (r1 - r0) == pytest.approx(20, abs=2)
+    assert crop_box(np.array([np.nan]), np.array([np.nan]), (80, 100)) == (0, 80, 0, 100)
+    r0, r1, c0, c1 = crop_box(np.array([1.0, 2.0]), np.array([1.0, 2.0]), (80, 100), min_size=64)
+    assert (r0, c0) == (0, 0) and r1 > r0 and c1 > c0  # clipped at the border
 
 
 def test_render_importance_colours_the_object():
