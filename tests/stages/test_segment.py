@@ -7,7 +7,13 @@ import cv2
 import numpy as np
 import pytest
 
+from pathlib import Path
+
+from omegaconf import OmegaConf
+
+from affordlearn.geometry.backproject import check_intrinsics
 from affordlearn.stages import ingest, segment
+from affordlearn.stages._common import CONF_DIR
 from tests.conftest import DOA, need_shared
 from tests.geometry.scenes import box, cylinder, render_view, scene_rgb, write_scene_dataset
 
@@ -87,12 +93,24 @@ def test_nan_intrinsics_is_a_one_line_error(tmp_path, compose_cfg):
 
 @pytest.mark.slow
 @pytest.mark.shared
-def test_real_kinect_captures_yield_tool_sized_objects(tmp_path, compose_cfg):
+def test_real_kinect_captures_yield_tool_sized_objects():
+    """Done-when of segment-plane: >= 95 % of the 142 doa-rgbd captures give a 5-60 cm object.
+
+    Calls the stage's per-capture function directly (no ingest hashing, no process pool).
+    """
     data = need_shared(DOA)
-    cfg = compose_cfg("extract", [f"outputs_root={tmp_path}", f"captures={data}", "n_jobs=2"])
-    ingest.run(cfg)
-    seg = segment.run(cfg)
-    with open(seg.path / "segments.csv") as f:
-        longest = np.array([float(r["box_long"]) for r in csv.DictReader(f)])
-    ok = ((longest >= 0.05) & (longest <= 0.60)).sum()
+    k = check_intrinsics(json.loads((data / "intrinsics.json").read_text()))
+    kwargs = segment.segment_kwargs(OmegaConf.load(Path(CONF_DIR) / "segment" / "default.yaml"), seed=0)
+    longest = []
+    depths = sorted(data.glob("*/*_depth.png"))
+    assert len(depths) == 142
+    for depth in depths:
+        res = segment.segment_capture({
+            "capture": depth.stem, "object": depth.parent.name, "depth": str(depth),
+            "rgb": str(depth).replace("_depth.png", "_rgb.jpg"), "intrinsics": k, "kwargs": kwargs,
+            "thumb_width": 64,
+        })
+        longest.append(res["row"]["box_long"] if "row" in res else 0.0)
+    longest = np.array(longest)
+    ok = int(((longest >= 0.05) & (longest <= 0.60)).sum())
     assert ok >= 0.95 * 142, f"{ok}/142 captures with an object 5-60 cm long"
