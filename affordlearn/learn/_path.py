@@ -120,7 +120,8 @@ class LMCACV(ClassifierMixin, BaseEstimator):
     every ``c`` the ``lams`` are solved as one warm-started path (ascending), and
     each solution is scored by the F1 of k-NN in its projected space on the
     held-out fold (F1 of the second class for binary labels, macro F1 otherwise).
-    Ties in mean F1 go to the larger ``lam`` (sparser map), then the smaller ``c``.
+    The chosen pair is the most regularised one (largest ``lam / c``) whose mean
+    F1 is within one standard error of the best (see ``_choose``).
     The chosen pair is refitted on all the data along the same path, and that
     solution starts the final :class:`LMCAClassifier` (``best_estimator_``).
 
@@ -128,18 +129,18 @@ class LMCACV(ClassifierMixin, BaseEstimator):
     sums ``w_i h(.)`` over ``N k N_other`` triples (tens of thousands at N ~ 150-190,
     the inner folds of a 70/30 split of ~266 captures), so on standardised inputs
     the column gradients at a solution are of order 10^2-10^4 per unit of ``c``.
-    ``lams = (10, 100, 1000, 10000)`` with ``cs = (0.1, 1, 10)`` covers ``lam / c``
-    from 1 (nearly every column kept) to 10^5 (every column removed) in decades,
-    while ``c`` also moves the pull/push balance. ``lam = 0`` is left out: with
-    N < D the unpenalised objective has no minimiser (it tends to 0 as the map
-    overfits), so that solve always runs to ``max_iter``; ``lam = 10`` is already
-    close to it.
+    ``lams = (100, 1000, 10000)`` with ``cs = (0.1, 1, 10)`` covers ``lam / c``
+    from 10 (most columns kept) to 10^5 (every column removed) in decades, while
+    ``c`` also moves the pull/push balance. Smaller penalties are left out: with
+    N < D the lightly penalised objective keeps decreasing as the map overfits,
+    so those solves run to ``max_iter`` (a third of the CV time for ``lam = 10``)
+    and on the benchmark data they were never better.
 
     Parameters
     ----------
     cs : sequence of float, default=(0.1, 1.0, 10.0)
         Push weights to try.
-    lams : sequence of float, default=(10.0, 100.0, 1000.0, 10000.0)
+    lams : sequence of float, default=(100.0, 1000.0, 10000.0)
         Penalty weights to try.
     cv : int or cross-validation splitter, default=5
         An int means ``StratifiedKFold(cv, shuffle=True, random_state=random_state)``.
@@ -153,7 +154,8 @@ class LMCACV(ClassifierMixin, BaseEstimator):
     best_c_, best_lam_ : float
         The chosen parameters.
     best_score_ : float
-        Mean cross-validated F1 of the chosen pair.
+        Mean cross-validated F1 of the chosen pair (within one standard error of
+        the highest mean F1 of the grid).
     cv_results_ : dict of ndarray
         ``c``, ``lam``, ``mean_f1``, ``std_f1`` (one entry per grid pair) and
         ``fold_f1`` (pairs x folds).
@@ -178,7 +180,7 @@ class LMCACV(ClassifierMixin, BaseEstimator):
     def __init__(
         self,
         cs=(0.1, 1.0, 10.0),
-        lams=(10.0, 100.0, 1000.0, 10000.0),
+        lams=(100.0, 1000.0, 10000.0),
         cv=5,
         n_components=3,
         n_neighbors=3,
@@ -239,7 +241,7 @@ class LMCACV(ClassifierMixin, BaseEstimator):
                     n_components, classes.size,
                 )
             mean_f1 = fold_f1.mean(axis=2)
-            best_c_index, best_lam_index = self._choose(mean_f1, cs, lams)
+            best_c_index, best_lam_index = self._choose(fold_f1, cs, lams)
             best_c, best_lam = float(cs[best_c_index]), float(lams[best_lam_index])
             # Refit along the same path that was scored, up to the chosen lambda.
             path_lams = lams[lam_order][lams[lam_order] <= best_lam]
@@ -297,11 +299,26 @@ class LMCACV(ClassifierMixin, BaseEstimator):
         return scores
 
     @staticmethod
-    def _choose(mean_f1, cs, lams):
-        """Best mean F1; ties to the larger lam, then the smaller c."""
-        best = mean_f1.max()
-        candidates = np.argwhere(mean_f1 >= best - 1e-12)
-        return min(candidates, key=lambda pair: (-lams[pair[1]], cs[pair[0]]))
+    def _choose(fold_f1, cs, lams):
+        """The one-standard-error rule (Hastie et al., ESL 7.10), towards sparsity.
+
+        Among the pairs whose mean F1 is within one standard error (over folds)
+        of the best mean F1, take the most regularised: the largest lam / c, then
+        the largest lam, then the smallest c. Mean F1s of neighbouring grid points
+        differ by less than their fold-to-fold noise, and the point of LMCA-R is
+        the features it keeps.
+        """
+        mean_f1 = fold_f1.mean(axis=2)
+        best = np.unravel_index(np.argmax(mean_f1), mean_f1.shape)
+        standard_error = fold_f1[best].std() / np.sqrt(fold_f1.shape[2])
+        candidates = np.argwhere(mean_f1 >= mean_f1[best] - standard_error - 1e-12)
+
+        def preference(pair):
+            c, lam = cs[pair[0]], lams[pair[1]]
+            ratio = lam / c if c > 0 else np.inf
+            return (-ratio, -lam, c)
+
+        return min(candidates, key=preference)
 
     def predict(self, X):
         """Predict with ``best_estimator_``."""

@@ -42,17 +42,33 @@ def test_cv_chosen_lambda_selects_the_planted_features(planted_cv):
 
 def test_cv_results_are_consistent(planted_cv):
     X, y, cv = planted_cv
-    n_grid = 3 * 4
+    n_grid = 3 * 3
     assert set(cv.cv_results_) >= {"c", "lam", "mean_f1", "std_f1", "fold_f1"}
     assert cv.cv_results_["fold_f1"].shape == (n_grid, 5)
     assert np.allclose(cv.cv_results_["mean_f1"], cv.cv_results_["fold_f1"].mean(axis=1))
-    assert cv.best_score_ == pytest.approx(cv.cv_results_["mean_f1"].max())
+    mean, fold = cv.cv_results_["mean_f1"], cv.cv_results_["fold_f1"]
+    standard_error = fold[np.argmax(mean)].std() / np.sqrt(5)
+    within = mean >= mean.max() - standard_error - 1e-12
+    assert cv.best_score_ >= mean.max() - standard_error - 1e-12
+    ratio = cv.cv_results_["lam"] / cv.cv_results_["c"]
+    assert cv.best_lam_ / cv.best_c_ == pytest.approx(ratio[within].max())
     chosen = (cv.cv_results_["c"] == cv.best_c_) & (cv.cv_results_["lam"] == cv.best_lam_)
     assert cv.cv_results_["mean_f1"][chosen][0] == cv.best_score_
     assert isinstance(cv.best_estimator_, LMCAClassifier)
     assert (cv.best_estimator_.c, cv.best_estimator_.lam) == (cv.best_c_, cv.best_lam_)
     assert np.array_equal(cv.predict(X), cv.best_estimator_.predict(X))
     assert cv.components_.shape == (3, X.shape[1])
+
+
+def test_one_standard_error_rule_prefers_the_sparsest_close_pair():
+    cs, lams = np.array([0.1, 1.0]), np.array([10.0, 100.0, 1000.0])
+    fold = np.full((2, 3, 4), 0.5)
+    fold[1, 0] = [0.90, 0.80, 0.90, 0.80]  # best mean 0.85, standard error 0.025
+    fold[1, 1] = [0.84, 0.82, 0.84, 0.82]  # 0.83: within one standard error
+    fold[0, 2] = [0.70, 0.90, 0.70, 0.90]  # 0.80: outside, though sparsest (lam/c 1e4)
+    assert tuple(LMCACV._choose(fold, cs, lams)) == (1, 1)
+    fold[0, 2] = [0.84, 0.84, 0.84, 0.84]
+    assert tuple(LMCACV._choose(fold, cs, lams)) == (0, 2)
 
 
 def test_lambda_zero_zeroes_nothing():
