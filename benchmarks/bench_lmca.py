@@ -231,7 +231,7 @@ def main() -> None:
           f"{'median F1':>10} {'mean F1':>8}")
     labels = {
         "LMCA": "LMCA-R, one cold fit at the CV-chosen (c, lam)",
-        "LMCACV": "LMCACV.fit (default grid 3 x 4, 5-fold, refit)",
+        "LMCACV": "LMCACV.fit (default grid 3 x 3, 5-fold, refit)",
         "NCA": "sklearn NeighborhoodComponentsAnalysis(d=3)",
         "LMNN": "metric-learn LMNN(d=3, k=3), sklearn 1.7.2",
     }
