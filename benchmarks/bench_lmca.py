@@ -61,7 +61,8 @@ for split in range(int(sys.argv[2])):
     cpu_times.append(time.process_time() - cpu)
     np.save(folder / f"Z_train_{split}.npy", lmnn.transform(X_train))
     np.save(folder / f"Z_test_{split}.npy", lmnn.transform(X_test))
-json.dump({"seconds": times, "cpu": cpu_times, "sklearn": sklearn.__version__}, open(folder / "lmnn.json", "w"))
+report = {"seconds": times, "cpu": cpu_times, "sklearn": sklearn.__version__}
+(folder / "lmnn.json").write_text(json.dumps(report))
 """
 
 

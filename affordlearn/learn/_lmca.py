@@ -65,7 +65,8 @@ def encode_labels(y, n_neighbors):
     classes, y_index = np.unique(y, return_inverse=True)
     if classes.size < 2:
         raise ValueError(
-            f"LMCA needs at least two classes to pull and push; y has only one class ({label_text(classes[0])})"
+            "LMCA needs at least two classes to pull and push; "
+            f"y has only one class ({label_text(classes[0])})"
         )
     counts = np.bincount(y_index)
     smallest = int(np.argmin(counts))
@@ -81,7 +82,8 @@ def check_not_constant(X):
     """Raise if no column of X varies (every pair of points would coincide)."""
     if X.shape[0] > 1 and np.all(X == X[0]):
         raise ValueError(
-            "all columns of X are constant: every sample is identical, so there is no metric to learn"
+            "all columns of X are constant: every sample is identical, "
+            "so there is no metric to learn"
         )
 
 

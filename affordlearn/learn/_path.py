@@ -228,9 +228,10 @@ class LMCACV(ClassifierMixin, BaseEstimator):
         for number, (train, _) in enumerate(folds):
             counts = np.bincount(y_index[train], minlength=classes.size)
             if counts.min() < self.n_neighbors + 1:
+                smallest = label_text(classes[np.argmin(counts)])
                 raise ValueError(
                     f"cross-validation fold {number} trains on {counts.min()} samples of class "
-                    f"{label_text(classes[np.argmin(counts)])}; n_neighbors={self.n_neighbors} needs at least "
+                    f"{smallest}; n_neighbors={self.n_neighbors} needs at least "
                     f"{self.n_neighbors + 1}: use fewer folds or more samples"
                 )
         fold_f1 = np.empty((cs.size, lams.size, len(folds)))
