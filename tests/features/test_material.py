@@ -233,3 +233,18 @@ def test_trashnet_photos_give_finite_scores_for_every_class():
     # Training images are fitted well by a linear SVM on 2 * 32 * 8 dimensions.
     train = np.array(model.classes_)[model.decision_scores([images[i] for i in pick]).argmax(1)]
     assert np.mean(train == np.array([labels[i] for i in pick])) >= 0.9
+
+
+def test_degenerate_crops_give_finite_scores(fitted):
+    # A sliver too thin for any SIFT keypoint has an all-zero Fisher vector: scores = intercepts.
+    sliver = np.full((2, 150, 3), 90, dtype=np.uint8)
+    flat = np.full((40, 40, 3), 200, dtype=np.uint8)
+    scores = fitted.decision_scores([sliver, flat, texture("checks", 7)[:9, :9]])
+    assert scores.shape == (3, 3) and np.all(np.isfinite(scores))
+    np.testing.assert_allclose(scores[0], fitted.svm_intercept_)
+
+
+def test_material_group_matches_the_synth_material_names():
+    from affordlearn.synth.materials import MATERIALS
+
+    assert tuple(MATERIALS) == MATERIAL_GROUP_CLASSES
