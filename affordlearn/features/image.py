@@ -32,7 +32,7 @@ Bin edges (fixed, so histograms compare across captures)
 
 Colour chart (fixed, 32 entries, CIELab with D65 white)
 -------------------------------------------------------
-- Indices 0-7: the achromatic axis, ``a* = b* = 0`` at ``L*`` = 5, 17.9, ..., 95 (8 equal steps),
+- Indices 0-7: the achromatic axis, ``a* = b* = 0`` at 8 equally spaced ``L*`` = 5, 17.9, ..., 95,
   black to white; greys, shading and specular highlights get their own entries.
 - Indices 8-31: 8 hues at ``h`` = 0, 45, ..., 315 degrees (from the +a* axis towards +b*: red,
   orange, yellow, yellow-green, green, cyan, blue, purple), each at ``L*`` = 30, 55, 80 with chroma
