@@ -9,7 +9,8 @@ fold. Two facts make the whole grid cost about one fit per fold:
   fitted once per fold and sliced;
 - squared distances and linear kernels are sums over the projected coordinates, so the p-th
   distance / Gram matrix is the (p-1)-th plus one rank-one term. kNN then needs only a sort per p,
-  and the SVM is LibSVM with the precomputed linear kernel (identical to ``kernel="linear"``).
+  and the SVM works on the precomputed linear kernel: an L2-loss SVM by primal Newton steps
+  (default) or LibSVM's hinge-loss C-SVC (``svm_loss=hinge``, the paper's, slower when classes overlap).
 """
 
 from __future__ import annotations
@@ -70,14 +71,8 @@ except ImportError:  # pragma: no cover - a future scikit-learn without the priv
 _NO_WEIGHTS = np.empty(0, dtype=np.float64)
 
 
-def _fit_predict_svm(K_train: np.ndarray, y_train: np.ndarray, K_query: np.ndarray, C: float) -> np.ndarray:
-    """Linear SVM via LibSVM on a precomputed linear kernel; one-class training predicts that class.
-
-    Identical to ``SVC(kernel="precomputed", C=C).fit(K_train, y).predict(K_query)``.
-    """
-    y_train = np.asarray(y_train, dtype=bool)
-    if y_train.all() or not y_train.any():
-        return np.full(K_query.shape[0], bool(y_train[0]))
+def _fit_predict_libsvm(K_train: np.ndarray, y_train: np.ndarray, K_query: np.ndarray, C: float) -> np.ndarray:
+    """Hinge-loss SVM via LibSVM on a precomputed kernel: ``SVC(kernel="precomputed", C=C)``."""
     if _libsvm is None:  # pragma: no cover
         return SVC(kernel="precomputed", C=C).fit(K_train, y_train.astype(int)).predict(K_query).astype(bool)
     K_train = np.ascontiguousarray(K_train, dtype=np.float64)
@@ -92,6 +87,100 @@ def _fit_predict_svm(K_train: np.ndarray, y_train: np.ndarray, K_query: np.ndarr
     return pred > 0.5
 
 
+def _l2svm_objective(K: np.ndarray, y: np.ndarray, beta: np.ndarray, b: float, C: float) -> float:
+    f = K @ beta + b
+    slack = np.maximum(0.0, 1.0 - y * f)
+    return 0.5 * float(beta @ K @ beta) + C * float(slack @ slack)
+
+
+def l2svm_fit_kernel(
+    K: np.ndarray, y: np.ndarray, C: float, max_iter: int = 100, active: np.ndarray | None = None
+) -> tuple[np.ndarray, float]:
+    """Squared-hinge (L2-loss) SVM with an unregularised bias, solved in the primal by Newton steps.
+
+    Minimises ``1/2 ||w||^2 + C sum_i max(0, 1 - y_i (w.x_i + b))^2`` with ``w = sum_i beta_i x_i``
+    (Chapelle 2007, "Training a support vector machine in the primal"): for the current set S of
+    margin violators the optimum solves ``[[K_SS + I / 2C, 1], [1^T, 0]] [beta_S; b] = [y_S; 0]``;
+    each such solution is a Newton step, taken with a backtracking line search, until S is stable.
+    The objective is a convex piecewise quadratic, so this converges, in a handful of steps at
+    N ~ 150: far fewer than the SMO iterations LibSVM needs when the classes overlap.
+
+    Parameters
+    ----------
+    K : ndarray (n, n), the linear kernel (Gram matrix) of the training samples
+    y : ndarray (n,) of {-1, +1}
+    C : float > 0
+    active : ndarray of bool (n,), optional
+        First guess of the margin violators (e.g. those of a nearby problem); default: all.
+
+    Returns
+    -------
+    beta : ndarray (n,), b : float — decision function ``K_query @ beta + b``.
+    """
+    n = K.shape[0]
+    beta, b = np.zeros(n), 0.0
+    active = np.ones(n, dtype=bool) if active is None or not np.any(active) else np.asarray(active, dtype=bool)
+    objective = _l2svm_objective(K, y, beta, b, C)
+    for _ in range(max_iter):
+        idx = np.flatnonzero(active)
+        if idx.size == 0:
+            break
+        system = np.zeros((idx.size + 1, idx.size + 1))
+        system[:-1, :-1] = K[np.ix_(idx, idx)] + np.eye(idx.size) / (2.0 * C)
+        system[:-1, -1] = 1.0
+        system[-1, :-1] = 1.0
+        try:
+            solution = np.linalg.solve(system, np.r_[y[idx], 0.0])
+        except np.linalg.LinAlgError:
+            solution = np.linalg.lstsq(system, np.r_[y[idx], 0.0], rcond=None)[0]
+        target = np.zeros(n)
+        target[idx] = solution[:-1]
+        step_beta, step_b = target - beta, solution[-1] - b
+        t = 1.0
+        while True:
+            candidate = _l2svm_objective(K, y, beta + t * step_beta, b + t * step_b, C)
+            if candidate <= objective + 1e-12 * max(1.0, abs(objective)) or t < 1e-6:
+                break
+            t *= 0.5
+        beta, b, objective = beta + t * step_beta, b + t * step_b, candidate
+        new_active = y * (K @ beta + b) < 1.0
+        if t == 1.0 and np.array_equal(new_active, active):
+            break
+        active = new_active
+    return beta, float(b)
+
+
+def _fit_predict_svm(
+    K_train: np.ndarray,
+    y_train: np.ndarray,
+    K_query: np.ndarray,
+    C: float,
+    loss: str = "squared_hinge",
+    warm: dict | None = None,
+) -> np.ndarray:
+    """Linear SVM on a precomputed linear kernel; one-class training predicts that class.
+
+    ``loss="squared_hinge"``: the L2-loss SVM (as scikit-learn's ``LinearSVC``, bias not
+    penalised) by primal Newton steps; ``loss="hinge"``: LibSVM's C-SVC, as the paper used.
+    ``warm`` (a dict kept by the caller across a sequence of related kernels) carries the margin
+    violators of the last solution into the next as the Newton start: the PCA grid's kernels
+    differ by one rank-one term each.
+    """
+    y_train = np.asarray(y_train, dtype=bool)
+    if y_train.all() or not y_train.any():
+        return np.full(K_query.shape[0], bool(y_train[0]))
+    if loss == "hinge":
+        return _fit_predict_libsvm(K_train, y_train, K_query, C)
+    if loss != "squared_hinge":
+        raise ValueError(f"unknown SVM loss {loss!r}; expected 'squared_hinge' or 'hinge'")
+    y_pm = np.where(y_train, 1.0, -1.0)
+    K_train = np.asarray(K_train, dtype=np.float64)
+    beta, b = l2svm_fit_kernel(K_train, y_pm, float(C), active=None if warm is None else warm.get("active"))
+    if warm is not None:
+        warm["active"] = y_pm * (K_train @ beta + b) < 1.0
+    return np.asarray(K_query) @ beta + b > 0.0
+
+
 def predictions_over_pca_grid(
     method: str,
     X_train: np.ndarray,
@@ -101,6 +190,7 @@ def predictions_over_pca_grid(
     *,
     k: int = 3,
     C: float = 1.0,
+    loss: str = "squared_hinge",
 ) -> np.ndarray:
     """Predictions on ``X_query`` of ``method`` ("knn" or "svm") for every PCA dimension in ``ps``.
 
@@ -117,12 +207,13 @@ def predictions_over_pca_grid(
     y_train = np.asarray(y_train, dtype=bool)
     out = np.zeros((len(ps), X_query.shape[0]), dtype=bool)
     p_max = max(ps)
+    warm: dict = {}  # Newton start carried from one PCA dimension to the next
 
     def predict(M_train: np.ndarray, M_query: np.ndarray) -> np.ndarray:
         # M_* is a squared-distance matrix for kNN, a Gram matrix for the SVM.
         if method == "knn":
             return knn_vote_share(M_query, y_train, k) * k > k / 2.0
-        return _fit_predict_svm(M_train, y_train, M_query, C)
+        return _fit_predict_svm(M_train, y_train, M_query, C, loss, warm)
 
     if 0 in ps:
         if method == "knn":
@@ -174,6 +265,7 @@ def cross_validated_baseline(
     *,
     k: int = 3,
     C: float = 1.0,
+    loss: str = "squared_hinge",
 ) -> BaselineResult:
     """Choose p by mean F1 over the CV folds (the smallest p on ties), refit, predict the test split.
 
@@ -188,10 +280,10 @@ def cross_validated_baseline(
     y_train = np.asarray(y_train, dtype=bool)
     cv_f1 = np.zeros(len(ps))
     for tr, va in folds:
-        pred = predictions_over_pca_grid(method, X_train[tr], y_train[tr], X_train[va], ps, k=k, C=C)
+        pred = predictions_over_pca_grid(method, X_train[tr], y_train[tr], X_train[va], ps, k=k, C=C, loss=loss)
         cv_f1 += np.array([f1_score(y_train[va], row) for row in pred])
     cv_f1 /= max(len(folds), 1)
     best = int(np.argmax(cv_f1))  # argmax returns the first maximum: the smallest p on ties
     p = int(ps[best])
-    y_pred = predictions_over_pca_grid(method, X_train, y_train, X_test, [p], k=k, C=C)[0]
+    y_pred = predictions_over_pca_grid(method, X_train, y_train, X_test, [p], k=k, C=C, loss=loss)[0]
     return BaselineResult(p=p, cv_f1=cv_f1, y_pred=y_pred)

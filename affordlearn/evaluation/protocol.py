@@ -146,6 +146,7 @@ def baseline_split(
     k: int,
     C: float,
     pca_max_components: int,
+    svm_loss: str = "squared_hinge",
 ) -> dict[str, Any]:
     """A baseline ("knn" or "svm") on one split: PCA dimension by CV F1, test scores.
 
@@ -156,7 +157,8 @@ def baseline_split(
     y = np.asarray(y, dtype=bool)
     ps = pca_grid(X.shape[1], pca_max_components)
     result = cross_validated_baseline(
-        method, Xs_train, y[train_mask], Xs_test, folds_to_indices(np.asarray(fold)[train_mask]), ps, k=k, C=C
+        method, Xs_train, y[train_mask], Xs_test, folds_to_indices(np.asarray(fold)[train_mask]), ps, k=k, C=C,
+        loss=svm_loss,
     )
     return {
         "p": result.p,

@@ -70,7 +70,7 @@ def _baselines_job(item: dict[str, Any], X: np.ndarray, E: np.ndarray | None, pa
         started, cpu = time.perf_counter(), time.process_time()
         res = baseline_split("knn" if method == "knn" else "svm", features, item["y"], item["train"],
                              item["fold"], k=params["knn_neighbors"], C=params["svm_c"],
-                             pca_max_components=params["pca_max_components"])
+                             pca_max_components=params["pca_max_components"], svm_loss=params["svm_loss"])
         rows.append({"method": method, "p": res["p"], "cv_f1": res["cv_f1"], **res["scores"],
                      "seconds": time.perf_counter() - started, "cpu_seconds": time.process_time() - cpu})
     return rows

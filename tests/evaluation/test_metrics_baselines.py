@@ -86,7 +86,7 @@ def test_knn_over_the_pca_grid_equals_pca_then_kneighbors(p):
 def test_svm_over_the_pca_grid_equals_pca_then_linear_svc(p):
     X, y = _data(seed=2)
     Xtr, ytr, Xq = X[:60], y[:60], X[60:]
-    ours = predictions_over_pca_grid("svm", Xtr, ytr, Xq, [0, 2, 7], C=0.5)[[0, 2, 7].index(p)]
+    ours = predictions_over_pca_grid("svm", Xtr, ytr, Xq, [0, 2, 7], C=0.5, loss="hinge")[[0, 2, 7].index(p)]
     if p:
         pca = PCA(n_components=p, svd_solver="full").fit(Xtr)
         Ztr, Zq = pca.transform(Xtr), pca.transform(Xq)
@@ -130,4 +130,40 @@ def test_direct_libsvm_equals_svc_on_a_precomputed_kernel():
     K, Kq = X[:80] @ X[:80].T, X[80:] @ X[:80].T
     for C in (0.1, 1.0, 10.0):
         ref = SVC(kernel="precomputed", C=C).fit(K, y[:80]).predict(Kq).astype(bool)
-        assert np.array_equal(_fit_predict_svm(K, y[:80], Kq, C), ref)
+        assert np.array_equal(_fit_predict_svm(K, y[:80], Kq, C, loss="hinge"), ref)
+
+
+def _l2svm_objective_primal(X, y_pm, w, b, C):
+    slack = np.maximum(0.0, 1.0 - y_pm * (X @ w + b))
+    return 0.5 * w @ w + C * slack @ slack
+
+
+@pytest.mark.filterwarnings("ignore::sklearn.exceptions.ConvergenceWarning")
+@pytest.mark.parametrize("D, C", [(4, 1.0), (12, 0.1), (40, 10.0)])
+def test_l2svm_newton_reaches_the_optimum(D, C):
+    from sklearn.svm import LinearSVC
+
+    from affordlearn.evaluation.baselines import l2svm_fit_kernel
+
+    X, y = _data(n=90, D=D, seed=D)
+    y_pm = np.where(y, 1.0, -1.0)
+    beta, b = l2svm_fit_kernel(X @ X.T, y_pm, C)
+    w = X.T @ beta
+    # the gradient of the (once differentiable) objective vanishes at the optimum
+    slack = np.maximum(0.0, 1.0 - y_pm * (X @ w + b))
+    grad_w = w - 2.0 * C * X.T @ (y_pm * slack)
+    grad_b = -2.0 * C * np.sum(y_pm * slack)
+    assert np.max(np.abs(grad_w)) < 1e-6 * max(1.0, np.max(np.abs(w))) and abs(grad_b) < 1e-6
+    # and no other solver finds a lower objective: liblinear's, with its bias nearly unpenalised
+    ref = LinearSVC(C=C, loss="squared_hinge", dual=True, intercept_scaling=100.0, tol=1e-10, max_iter=200000)
+    ref.fit(X, y_pm)
+    ours = _l2svm_objective_primal(X, y_pm, w, b, C)
+    theirs = _l2svm_objective_primal(X, y_pm, ref.coef_[0], ref.intercept_[0], C)
+    assert ours <= theirs + 1e-6 * theirs
+    assert np.mean((X @ w + b > 0) == (ref.decision_function(X) > 0)) >= 0.97
+
+
+def test_unknown_svm_loss_is_an_error():
+    X, y = _data(n=20, D=4)
+    with pytest.raises(ValueError, match="unknown SVM loss"):
+        predictions_over_pca_grid("svm", X, y, X, [1], loss="log")
