@@ -134,6 +134,7 @@ def render_importance(
     brightness: float = 0.45,
     margin: float = 0.25,
     crop: bool = True,
+    min_side_px: int = 0,
 ) -> np.ndarray:
     """The object's points coloured by importance (blue 0 .. red 1) over the dimmed colour image.
 
@@ -146,12 +147,20 @@ def render_importance(
         Values in [0, 1].
     intrinsics : mapping with fx, fy, cx, cy (and width, height of the depth image)
     radius : int, optional
-        Splat radius in pixels; by default from the spacing of the projected points.
+        Splat radius in output pixels; by default from the spacing of the projected points.
+    crop : bool
+        Cut the image to the object's box (padded by ``margin`` x its larger extent).
+    min_side_px : int
+        Render small objects larger: the (cropped) image is upsampled until its longer side has
+        at least this many pixels, and the points are splatted at that resolution (sharper than
+        enlarging the finished image).
 
     Returns
     -------
-    uint8 ndarray (h, w, 3), cropped around the object when ``crop``.
+    uint8 ndarray (h, w, 3)
     """
+    import cv2
+
     rgb = np.asarray(rgb)
     if rgb.ndim != 3 or rgb.shape[2] != 3:
         raise ValueError(f"expected an RGB image (H, W, 3), got shape {rgb.shape}")
@@ -160,11 +169,16 @@ def render_importance(
     if xyz.shape != (importance.size, 3):
         raise ValueError(f"{importance.size} importance values for points of shape {xyz.shape}")
     rows, cols = project_to_image(xyz, intrinsics, rgb.shape)
+    r0, r1, c0, c1 = crop_box(rows, cols, rgb.shape, margin) if crop else (0, rgb.shape[0], 0, rgb.shape[1])
+    base = dim_image(rgb[r0:r1, c0:c1], brightness)
+    scale = max(1.0, float(min_side_px) / max(r1 - r0, c1 - c0)) if min_side_px else 1.0
+    if scale > 1.0:
+        size = (int(round((c1 - c0) * scale)), int(round((r1 - r0) * scale)))
+        base = cv2.resize(base, size, interpolation=cv2.INTER_LINEAR)
+    # pixel centres: source pixel i spans [i, i+1) and lands on [(i) * scale, (i+1) * scale)
+    rows = (rows - r0 + 0.5) * scale - 0.5
+    cols = (cols - c0 + 0.5) * scale - 0.5
     if radius is None:
         ok = np.isfinite(rows) & np.isfinite(cols)
-        radius = auto_splat_radius(rows[ok], cols[ok])
-    canvas = splat(dim_image(rgb, brightness), rows, cols, xyz[:, 2], blue_red(importance), radius)
-    if not crop:
-        return canvas
-    r0, r1, c0, c1 = crop_box(rows, cols, rgb.shape, margin)
-    return canvas[r0:r1, c0:c1]
+        radius = auto_splat_radius(rows[ok], cols[ok], max_radius=int(np.ceil(6 * scale)))
+    return splat(base, rows, cols, xyz[:, 2], blue_red(importance), radius)

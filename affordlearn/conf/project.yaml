@@ -9,6 +9,7 @@ project:
   objects_per_affordance: 4   # positive objects rendered per affordance (one capture each, the one with most points)
   splat_radius: null          # pixels; null: from the spacing of the projected points
   brightness: 0.45            # of the dimmed colour image under the splats
+  min_side_px: 360            # small objects are rendered larger (upsampled image, splats at that resolution)
   margin: 0.12                # crop padding around the object, relative to its larger extent
   formats: [png]              # formats of the per-affordance panel figures
   dpi: 120

@@ -160,7 +160,8 @@ def run(cfg) -> artifacts.Artifact:
                     out.skip(f"{affordance}/{capture}", f"{features.path / 'codes' / (capture + '.npz')}: {err}")
                     continue
                 image = render_importance(rgb, arrays["xyz"], importance, intrinsics,
-                                          radius=settings.splat_radius, brightness=float(settings.brightness), margin=float(settings.margin))
+                                          radius=settings.splat_radius, brightness=float(settings.brightness), margin=float(settings.margin),
+                                          min_side_px=int(settings.min_side_px))
                 (out.dir / "maps" / affordance).mkdir(parents=True, exist_ok=True)
                 (out.dir / "importance" / affordance).mkdir(parents=True, exist_ok=True)
                 cv2.imwrite(str(out.dir / "maps" / affordance / f"{capture}.png"), cv2.cvtColor(image, cv2.COLOR_RGB2BGR))

@@ -79,3 +79,18 @@ def test_render_importance_colours_the_object():
         render_importance(rgb[..., 0], xyz, importance, K)
     with pytest.raises(ValueError):
         render_importance(rgb, xyz, importance[:-1], K)
+
+
+def test_small_objects_are_rendered_larger_in_place():
+    rows, cols = np.mgrid[20:40:2, 30:50:2]
+    rows, cols = rows.ravel().astype(float), cols.ravel().astype(float)
+    z = np.full(rows.size, 0.8)
+    xyz = np.column_stack([(cols - K["cx"]) * z / K["fx"], (rows - K["cy"]) * z / K["fy"], z])
+    importance = (rows < 30).astype(float)
+    rgb = np.full((80, 100, 3), 200, np.uint8)
+    small = render_importance(rgb, xyz, importance, K, margin=0.1)
+    big = render_importance(rgb, xyz, importance, K, margin=0.1, min_side_px=200)
+    assert max(big.shape[:2]) >= 199 and big.shape[0] / big.shape[1] == pytest.approx(small.shape[0] / small.shape[1], rel=0.05)
+    h = big.shape[0]
+    assert tuple(big[int(0.42 * h), big.shape[1] // 2]) == (255, 0, 0)  # upper half red (object in the middle 28%)
+    assert tuple(big[int(0.58 * h), big.shape[1] // 2]) == (0, 0, 255)  # lower half blue
