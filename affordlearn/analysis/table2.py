@@ -7,7 +7,7 @@ import pandas as pd
 from affordlearn.analysis.association import PAPER_TABLE2
 from affordlearn.analysis.naming import display_name
 
-__all__ = ["table2_frame", "table2_markdown", "table2_latex", "comparison_markdown"]
+__all__ = ["table2_frame", "table2_markdown", "table2_latex", "comparison_markdown", "shared_by_chance"]
 
 
 def table2_frame(names: list[str], nearest: list[list[tuple[str, float]]]) -> pd.DataFrame:
@@ -72,3 +72,20 @@ def comparison_markdown(frame: pd.DataFrame) -> str:
         shared = "" if pd.isna(row["shared_with_paper"]) else str(int(row["shared_with_paper"]))
         lines.append(f"| {display_name(row['affordance'])} | {ours} | {paper} | {shared} |")
     return "\n".join(lines) + "\n"
+
+
+def shared_by_chance(frame: pd.DataFrame, k: int = 3) -> float:
+    """Expected number of neighbours shared with the paper if ours were ``k`` random others.
+
+    For row ``a`` with ``m_a`` of the paper's neighbours among the other ``n - 1`` affordances,
+    ``k`` random picks share ``k * m_a / (n - 1)`` on average; summed over rows.
+    """
+    names = set(frame["affordance"])
+    n = len(names)
+    if n < 2:
+        return 0.0
+    total = 0.0
+    for name in frame["affordance"]:
+        paper = set(PAPER_TABLE2.get(name, ())) & (names - {name})
+        total += min(k, n - 1) * len(paper) / (n - 1)
+    return total

@@ -14,7 +14,7 @@ from affordlearn import artifacts
 from affordlearn.analysis import figures
 from affordlearn.analysis.association import SHRINKAGE_ESTIMATORS, kl_matrix, nearest_affordances, shrunk_gaussian
 from affordlearn.analysis.selection import column_magnitudes, per_split_normalised_weights
-from affordlearn.analysis.table2 import comparison_markdown, table2_frame, table2_latex, table2_markdown
+from affordlearn.analysis.table2 import comparison_markdown, shared_by_chance, table2_frame, table2_latex, table2_markdown
 from affordlearn.errors import AffordlearnError
 from affordlearn.stages._analysis import read_columns, read_labels, save_figure, trained_affordances, upstream
 from affordlearn.stages._common import hydra_stage
@@ -71,6 +71,7 @@ def run(cfg) -> artifacts.Artifact:
         off_diagonal = matrix[~np.eye(len(names), dtype=bool)]
         out.count(affordances=len(names), dims=len(columns),
                   shared_with_paper=int(pd.to_numeric(table["shared_with_paper"], errors="coerce").fillna(0).sum()),
+                  shared_with_paper_by_chance=round(shared_by_chance(table, int(settings.k_nearest)), 2),
                   max_asymmetry=float(np.max(np.abs(matrix - matrix.T))))
         out.note("estimator", f"{settings.estimator}: {SHRINKAGE_ESTIMATORS[settings.estimator]}")
         out.note("samples", "one per split: the column norms of L" + (", normalised to sum 1 per split (all-zero splits dropped)" if settings.normalise_splits else ""))

@@ -97,10 +97,13 @@ def _association(associate: artifacts.Artifact, figures: _Figures) -> list[doc.B
     blocks.append(doc.table(associate.file("table2.md").read_text(), f"Table 2 (associate artifact {associate.key})"))
     comparison = associate.path / "table2_vs_paper.md"
     if comparison.is_file():
-        shared = associate.manifest.get("counts", {}).get("shared_with_paper")
+        counts = associate.manifest.get("counts", {})
+        shared, chance = counts.get("shared_with_paper"), counts.get("shared_with_paper_by_chance")
+        caption = f"Nearest affordances, ours and the paper's: {shared} neighbours shared in total"
+        if chance is not None:
+            caption += f" (random neighbours would share {chance:.1f} on average)"
         blocks.append(doc.heading("Side by side with the paper's Table 2", 3))
-        blocks.append(doc.table(comparison.read_text(),
-                                f"Nearest affordances, ours and the paper's ({shared} neighbours shared in total)"))
+        blocks.append(doc.table(comparison.read_text(), caption))
     blocks.append(figures.block(associate.file("kl_heatmap.png"), "figures/associate/kl_heatmap.png",
                                 "KL(P_a || P_b) for every ordered pair (log colour scale); 1-3 mark each row's nearest"))
     return blocks

@@ -100,3 +100,16 @@ def test_paper_table2_is_complete_and_never_self_referential():
     for name, neighbours in PAPER_TABLE2.items():
         assert len(set(neighbours)) == 3 and name not in neighbours
         assert set(neighbours) <= set(PAPER_TABLE2)
+
+
+def test_shared_by_chance_counts_paper_neighbours_in_the_set():
+    import pandas as pd
+
+    from affordlearn.analysis.table2 import shared_by_chance
+
+    everything = pd.DataFrame({"affordance": list(PAPER_TABLE2)})
+    assert shared_by_chance(everything) == pytest.approx(23 * 9 / 22)
+    # tool's paper neighbours are handle_grasping, scraping, stirring: two of them are here
+    few = pd.DataFrame({"affordance": ["tool", "scraping", "stirring", "rolling"]})
+    expected = (3 * 2 + 3 * 2 + 3 * 2 + 0) / 3  # scraping: tool, stirring; stirring: scraping, tool
+    assert shared_by_chance(few) == pytest.approx(expected)
