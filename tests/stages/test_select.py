@@ -83,4 +83,4 @@ def test_train_without_features_input_is_a_one_line_error(tmp_path):
     orphan = artifacts.produce({"outputs_root": str(outputs)}, "train", config={"orphan": 1}, inputs={},
                                build=lambda out: (out.dir / "results.csv").write_text("affordance\n"))
     with pytest.raises(AffordlearnError, match="was not built from any features artifact"):
-        select.run(fakes.compose("select", outputs, [f"+inputs.train={orphan.key}"]))
+        select.run(fakes.compose("select", outputs, [f"inputs.train={orphan.key}"]))
