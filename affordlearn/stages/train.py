@@ -119,6 +119,12 @@ def affordance_columns(labels: pd.DataFrame) -> list[str]:
 def selected_affordances(cfg: DictConfig, labels: pd.DataFrame, labels_path: Path) -> list[str]:
     """``[cfg.affordance]`` when given (it must be a label column), else every affordance column."""
     available = affordance_columns(labels)
+    if not available:
+        # e.g. the features of unlabelled captures that `predict` extracted are the latest.
+        raise AffordlearnError(
+            f"{labels_path}: no affordance label columns to train on (unlabelled captures?); "
+            "pick a labelled features artifact with inputs.features=<key>"
+        )
     chosen = cfg.get("affordance")
     if chosen is None:
         return available

@@ -151,3 +151,19 @@ def test_multirun_sweep_over_affordances(tmp_path, launcher, plugin):
         results = pd.read_csv(art.path / "results.csv")
         assert list(results["affordance"].unique()) == [affordance] and len(results) == 2
         assert (art.path / ".hydra" / "overrides.yaml").read_text().count(f"+affordance={affordance}") == 1
+
+
+def test_unlabelled_features_are_a_one_line_error(tmp_path):
+    """The latest features may be predict's, of unlabelled captures: say so, do not crash."""
+    art = fakes.make_features_artifact(tmp_path)
+    labels = pd.read_csv(art.path / "labels.csv")
+    unlabelled = tmp_path / "unlabelled"
+    unlabelled.mkdir()
+    labels[["capture", "object"]].to_csv(unlabelled / "labels.csv", index=False)
+    plain = {"outputs_root": str(tmp_path), "force": False, "on_error": "skip"}
+    other = artifacts.produce(plain, "features", config={"fake": "unlabelled"}, inputs={},
+                              build=lambda out: [(out.dir / f.name).write_bytes(f.read_bytes())
+                                                 for f in (art.path / "features.npz", art.path / "groups.csv",
+                                                           unlabelled / "labels.csv")])
+    with pytest.raises(AffordlearnError, match="no affordance label columns to train on"):
+        train.run(fakes.compose("train", tmp_path, [*fakes.FAST, f"inputs.features={other.key}"]))
