@@ -136,8 +136,7 @@ class TripletProblem:
     class boundaries (samples must be sorted by class, so that the impostor
     candidates of a point are contiguous ranges). The objective and the N x d
     matrix ``G Z`` come from one compiled pass over the (point, impostor) pairs
-    (:func:`_objective_kernel`): a pair farther than every target neighbour's
-    margin is skipped after one distance, and near a solution most pairs are.
+    (:func:`_objective_kernel`).
 
     Parameters
     ----------
@@ -198,8 +197,9 @@ def _objective_kernel(Z, targets, weights, class_bounds, row_class, c, want_grad
     Each cross-class pair (i, l) is visited once and serves both directions (l as
     impostor of i, i as impostor of l). For every point i of the smaller class
     the work is a few branch-free passes over the contiguous block of the other
-    class, which the compiler turns into SIMD loops; arrays are kept transposed
-    (d x N, k x N) so that those passes read contiguous memory.
+    class, which the compiler turns into SIMD loops. Arrays are kept transposed
+    (d x N, k x N) and every pass reads 1-d row slices: indexing the 2-d arrays
+    inside the passes kept LLVM from vectorising them (2.5x slower).
     """
     n, d = Z.shape
     k = targets.shape[1]
@@ -237,58 +237,61 @@ def _objective_kernel(Z, targets, weights, class_bounds, row_class, c, want_grad
                     small, large = large, small
                 start, stop = class_bounds[large], class_bounds[large + 1]
                 width = stop - start
+                weights_l = weights[start:stop]
                 for i in range(class_bounds[small], class_bounds[small + 1]):
                     w_i = weights[i]
+                    # squared distances from z_i to the whole block
+                    z, row = ZT[0, i], ZT[0, start:stop]
                     for q in range(width):
-                        dist[q] = 0.0
-                        pair_coef[q] = 0.0
-                    for a in range(d):
-                        z = ZT[a, i]
+                        diff = z - row[q]
+                        dist[q] = diff * diff
+                    for a in range(1, d):
+                        z, row = ZT[a, i], ZT[a, start:stop]
                         for q in range(width):
-                            diff = z - ZT[a, start + q]
+                            diff = z - row[q]
                             dist[q] += diff * diff
+                    if want_grad:
+                        for q in range(width):
+                            pair_coef[q] = 0.0
                     for m in range(k):
-                        # l in the large class as impostor of i, then i as
-                        # impostor of l; smooth hinge h = slope * (margin - slope / 2)
-                        t = threshold[m, i]
-                        loss_i = 0.0
-                        loss_l = 0.0
-                        if not want_grad:  # the same passes without coefficients
+                        # l in the block as impostor of i (margin_i) and i as impostor
+                        # of l (margin_l); smooth hinge h = slope * (margin - slope / 2)
+                        t_i = threshold[m, i]
+                        t_l = threshold[m, start:stop]
+                        loss = 0.0
+                        if not want_grad:
                             for q in range(width):
-                                margin = t - dist[q]
-                                slope = min(max(margin, 0.0), 1.0)
-                                loss_i += slope * (margin - 0.5 * slope)
-                            for q in range(width):
-                                margin = threshold[m, start + q] - dist[q]
-                                slope = min(max(margin, 0.0), 1.0)
-                                loss_l += weights[start + q] * slope * (margin - 0.5 * slope)
-                            push += w_i * loss_i + loss_l
+                                margin_i = t_i - dist[q]
+                                slope_i = min(max(margin_i, 0.0), 1.0)
+                                margin_l = t_l[q] - dist[q]
+                                slope_l = min(max(margin_l, 0.0), 1.0)
+                                loss += (w_i * slope_i * (margin_i - 0.5 * slope_i)
+                                         + weights_l[q] * slope_l * (margin_l - 0.5 * slope_l))
+                            push += loss
                             continue
-                        slopes = 0.0
+                        coef_l = target_coef[m, start:stop]
+                        slopes_i = 0.0
                         for q in range(width):
-                            margin = t - dist[q]
-                            slope = min(max(margin, 0.0), 1.0)
-                            loss_i += slope * (margin - 0.5 * slope)
-                            slopes += slope
-                            pair_coef[q] += w_i * slope
-                        target_coef[m, i] += c * w_i * slopes
-                        for q in range(width):
-                            l = start + q
-                            margin = threshold[m, l] - dist[q]
-                            slope = min(max(margin, 0.0), 1.0)
-                            w_l = weights[l]
-                            loss_l += w_l * slope * (margin - 0.5 * slope)
-                            target_coef[m, l] += c * w_l * slope
-                            pair_coef[q] += w_l * slope
-                        push += w_i * loss_i + loss_l
+                            margin_i = t_i - dist[q]
+                            slope_i = min(max(margin_i, 0.0), 1.0)
+                            margin_l = t_l[q] - dist[q]
+                            slope_l = min(max(margin_l, 0.0), 1.0)
+                            weighted_l = weights_l[q] * slope_l
+                            loss += (w_i * slope_i * (margin_i - 0.5 * slope_i)
+                                     + weighted_l * (margin_l - 0.5 * slope_l))
+                            slopes_i += slope_i
+                            coef_l[q] += c * weighted_l
+                            pair_coef[q] += w_i * slope_i + weighted_l
+                        target_coef[m, i] += c * w_i * slopes_i
+                        push += loss
                     if want_grad:
                         for a in range(d):
-                            z = ZT[a, i]
+                            z, row, gz_row = ZT[a, i], ZT[a, start:stop], gzT[a, start:stop]
                             total = 0.0
                             for q in range(width):
-                                g = -c * pair_coef[q] * (z - ZT[a, start + q])
+                                g = -c * pair_coef[q] * (z - row[q])
                                 total += g
-                                gzT[a, start + q] -= g
+                                gz_row[q] -= g
                             gzT[a, i] += total
     if want_grad:
         for i in range(n):

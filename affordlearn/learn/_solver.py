@@ -139,39 +139,16 @@ def _extrapolate(current, previous, beta, out):
             out[row, col] = current[row, col] + beta * (current[row, col] - previous[row, col])
 
 
-# Plain loops rather than np.dot: numba compiles its BLAS binding slowly (tens of
-# seconds on a first run), and at d = 3 the loops are within ~30 % of BLAS.
-@njit(cache=True, fastmath=True)
-def _project(X, L, out):
-    """out = X @ L.T (N x d)."""
-    for i in range(X.shape[0]):
-        for row in range(L.shape[0]):
-            acc = 0.0
-            for col in range(X.shape[1]):
-                acc += X[i, col] * L[row, col]
-            out[i, row] = acc
-
-
-@njit(cache=True, fastmath=True)
-def _backproject(gz, X, grad):
-    """grad = 2 (G Z)^T X, the gradient of the smooth part with respect to L."""
-    grad[:] = 0.0
-    for i in range(X.shape[0]):
-        for row in range(grad.shape[0]):
-            g = 2.0 * gz[i, row]
-            for col in range(X.shape[1]):
-                grad[row, col] += g * X[i, col]
-
-
 def _value_and_grad(X, Z, targets, weights, class_bounds, row_class, c, gz, grad):
     """Smooth objective at Z = X L^T; writes its gradient 2 (G Z)^T X into grad.
 
-    Two compiled calls rather than one: a compiled caller would inline, and so
-    compile a second time, the objective kernel.
+    The products with X go through BLAS from Python (one thread): about twice as
+    fast as compiled loops at d = 3, and numba's own BLAS binding compiles slowly.
     """
     gz[:] = 0.0
     value = _objective_kernel(Z, targets, weights, class_bounds, row_class, c, True, gz)
-    _backproject(gz, X, grad)
+    np.dot(gz.T, X, out=grad)
+    grad *= 2.0
     return value
 
 
@@ -202,7 +179,7 @@ def _fista(X, targets, weights, class_bounds, row_class, L, c, lam, max_iter, to
     ZY = np.empty((n, d))
     Z = np.empty((n, d))
     Z_new = np.empty((n, d))
-    _project(X, L, Z)
+    np.dot(X, L.T, out=Z)
     objective = np.inf  # set at the first iteration, which has no momentum
     L_prev = L.copy()
     Z_prev = Z.copy()
@@ -225,7 +202,7 @@ def _fista(X, targets, weights, class_bounds, row_class, L, c, lam, max_iter, to
             objective = fY + lam * _group_penalty(L)
         for _ in range(_MAX_BACKTRACKS):
             _prox_step(Y, gradY, step, lam, L_new)
-            _project(X, L_new, Z_new)
+            np.dot(X, L_new.T, out=Z_new)
             f_new = _objective_kernel(Z_new, *kernel_args, False, gz)
             linear, quadratic = _model_terms(L_new, Y, gradY)
             # sufficient decrease: f below its quadratic upper model at Y
