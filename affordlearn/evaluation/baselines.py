@@ -26,15 +26,28 @@ from affordlearn.evaluation.metrics import f1_score
 def pca_basis(X: np.ndarray, n_components: int) -> tuple[np.ndarray, np.ndarray]:
     """Mean and the first principal axes of X (rows of ``components``), signs made deterministic.
 
+    With fewer samples than features (every CV fold here: ~150 x 234, or x 1280 for the CNN
+    embedding) the axes come from the eigenvectors of the N x N Gram matrix of the centred data,
+    ``axis = Xc^T u / sqrt(eigenvalue)``: a fifth of the cost of the thin SVD at 150 x 1280, and
+    as accurate for axes whose eigenvalue is far above rounding (otherwise the SVD is used).
+
     Returns
     -------
     mean : ndarray of shape (D,)
     components : ndarray of shape (q, D), q = min(n_components, N, D)
     """
     mean = X.mean(axis=0)
-    _, _, vt = np.linalg.svd(X - mean, full_matrices=False)
-    q = min(int(n_components), vt.shape[0])
-    components = vt[:q]
+    centred = X - mean
+    q = min(int(n_components), *centred.shape)
+    components = None
+    if 0 < q and centred.shape[0] < centred.shape[1]:
+        eigenvalues, eigenvectors = np.linalg.eigh(centred @ centred.T)
+        eigenvalues, eigenvectors = eigenvalues[::-1][:q], eigenvectors[:, ::-1][:, :q]
+        if eigenvalues[-1] > 1e-8 * eigenvalues[0]:
+            components = (eigenvectors.T @ centred) / np.sqrt(eigenvalues)[:, None]
+    if components is None:
+        _, _, vt = np.linalg.svd(centred, full_matrices=False)
+        components = vt[:q]
     # Same sign convention as scikit-learn's svd_flip: largest |loading| of each axis positive.
     signs = np.sign(components[np.arange(q), np.argmax(np.abs(components), axis=1)])
     signs[signs == 0] = 1.0

@@ -114,22 +114,19 @@ def lmca_fixed_params(
 ) -> dict[str, float]:
     """Refit LMCA-R with a split's chosen c and lambda at another projection dimension; test scores.
 
-    The fit follows :class:`~affordlearn.learn.LMCACV`'s refit exactly: the warm-started path over
-    the grid's lambdas up to the chosen one, then the classifier started from its end. At the
-    trained dimension it therefore reproduces the train stage's map.
+    The fit is :class:`~affordlearn.learn.LMCACV`'s refit with only ``n_components`` changed
+    (a fresh :class:`~affordlearn.learn.LMCAClassifier` at the chosen pair), so at the trained
+    dimension it reproduces the train stage's map.
     """
-    from affordlearn.learn import LMCAClassifier, lmca_path
+    from affordlearn.learn import LMCAClassifier
 
     train_mask = np.asarray(train_mask, dtype=bool)
     Xs_train, Xs_test, _ = standardise_split(X, train_mask)
     y = np.asarray(y, dtype=bool)
-    y_train = y[train_mask].astype(int)
     kwargs = _lmca_kwargs(model)
     kwargs["n_components"] = int(n_components)
-    path_lams = sorted(float(v) for v in model["lams"] if float(v) <= float(lam)) or [float(lam)]
-    start = lmca_path(Xs_train, y_train, lams=path_lams, c=float(c), **kwargs)[-1]
-    clf = LMCAClassifier(c=float(c), lam=float(lam), init=start, random_state=int(seed), **kwargs)
-    clf.fit(Xs_train, y_train)
+    clf = LMCAClassifier(c=float(c), lam=float(lam), random_state=int(seed), **kwargs)
+    clf.fit(Xs_train, y[train_mask].astype(int))
     y_pred = np.asarray(clf.predict(Xs_test)).astype(bool)
     scores = binary_scores(y[~train_mask], y_pred)
     scores["frac_nonzero"] = frac_nonzero_columns(clf.components_)

@@ -122,8 +122,10 @@ class LMCACV(ClassifierMixin, BaseEstimator):
     held-out fold (F1 of the second class for binary labels, macro F1 otherwise).
     The chosen pair is the most regularised one (largest ``lam / c``) whose mean
     F1 is within one standard error of the best (see ``_choose``).
-    The chosen pair is refitted on all the data along the same path, and that
-    solution starts the final :class:`LMCAClassifier` (``best_estimator_``).
+    The chosen pair is then refitted on all the data by a fresh
+    :class:`LMCAClassifier` (``best_estimator_``), whose cold start already
+    continues from smaller penalties (on the synthetic dataset its test F1 and
+    sparsity matched a refit along the CV path, at a third of the cost).
 
     Default grids. What sets the sparsity is mainly ``lam / c``: the push term
     sums ``w_i h(.)`` over ``N k N_other`` triples (tens of thousands at N ~ 150-190,
@@ -243,17 +245,10 @@ class LMCACV(ClassifierMixin, BaseEstimator):
                 )
             mean_f1 = fold_f1.mean(axis=2)
             best_c_index, best_lam_index = self._choose(fold_f1, cs, lams)
-            best_c, best_lam = float(cs[best_c_index]), float(lams[best_lam_index])
-            # Refit along the same path that was scored, up to the chosen lambda.
-            path_lams = lams[lam_order][lams[lam_order] <= best_lam]
-            X_sorted, y_sorted = sort_by_class(X, y_index)
-            problem = TripletProblem(X_sorted, y_sorted, self.n_neighbors)
-            direction = pca_components(X_sorted, n_components, np.random.RandomState(_PCA_SEED))
-            start = cold_start(X_sorted, problem, direction, c=best_c, lam=path_lams[0])
-            refit_start = solve_path(
-                X_sorted, problem, start, c=best_c, lams=path_lams,
-                max_iter=self.max_iter, tol=self.tol, cold=True,
-            )[-1].components
+        best_c, best_lam = float(cs[best_c_index]), float(lams[best_lam_index])
+        # A fresh estimator with the chosen pair, as GridSearchCV refits: the same fit as
+        # LMCAClassifier(c=best_c, lam=best_lam).fit(X, y), so the map of a chosen pair
+        # can be reproduced (or refitted at another n_components) without the grid.
         self.best_estimator_ = LMCAClassifier(
             n_components=n_components,
             n_neighbors=self.n_neighbors,
@@ -261,7 +256,6 @@ class LMCACV(ClassifierMixin, BaseEstimator):
             lam=best_lam,
             max_iter=self.max_iter,
             tol=self.tol,
-            init=refit_start,
         ).fit(X, y)
         grid_c, grid_lam = np.meshgrid(cs, lams, indexing="ij")
         self.cv_results_ = {

@@ -164,13 +164,20 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
         ablation_seconds = 0.0
         if ablation:
             dims = [int(d) for d in params["ablation_dims"]]
-            items = [{**job, "d": d} for job in jobs for d in dims]
+            trained_d = int(model["n_components"])
+            # At the trained d the refit is the train stage's own fit (same estimator, same
+            # parameters, deterministic), so its scores are taken from results.csv, not refitted.
+            items = [{**job, "d": d} for job in jobs for d in dims if d != trained_d]
             abl_started = time.perf_counter()
             abl = parallel_map(partial(_ablation_job, X=X, model=model), items, n_jobs=int(cfg.n_jobs),
                                desc=f"evaluate ablation (d in {dims})")
             ablation_seconds = time.perf_counter() - abl_started
-            abl_frame = pd.DataFrame([{"affordance": it["affordance"], "split": it["split"], **r}
-                                      for it, r in zip(items, abl)])
+            abl_rows = [{"affordance": it["affordance"], "split": it["split"], **r} for it, r in zip(items, abl)]
+            if trained_d in dims:
+                abl_rows += [{"affordance": r["affordance"], "split": int(r["split"]), "d": trained_d,
+                              **{k: float(r[k]) for k in ("f1", "accuracy", "precision", "recall", "frac_nonzero")}}
+                             for _, r in lmca_rows[lmca_rows["status"] == "ok"].iterrows()]
+            abl_frame = pd.DataFrame(abl_rows).sort_values(["affordance", "split", "d"], kind="stable")
             abl_frame.to_csv(out.dir / "ablation_per_split.csv", index=False, float_format="%.6g")
             abl_table = tables.ablation_frame(abl_frame)
             abl_table.to_csv(out.dir / "ablation.csv", index=False, float_format="%.6g")

@@ -56,6 +56,20 @@ def test_pca_basis_matches_scikit_learn_up_to_sign_and_slices():
     assert pca_basis(X[:4], 10)[1].shape == (4, 12)
 
 
+def test_pca_basis_from_the_gram_matrix_when_features_outnumber_samples():
+    rng = np.random.default_rng(3)
+    X = rng.normal(size=(40, 300)) * np.linspace(3.0, 0.5, 300)
+    mean, comp = pca_basis(X, 20)
+    ref = PCA(n_components=20, svd_solver="full").fit(X)
+    assert comp.shape == (20, 300)
+    assert np.allclose(comp @ comp.T, np.eye(20), atol=1e-10)
+    assert np.allclose(np.abs(comp @ ref.components_.T), np.eye(20), atol=1e-8)
+    assert np.allclose(comp, ref.components_ * np.sign(np.sum(comp * ref.components_, axis=1))[:, None],
+                       atol=1e-8)
+    # past the rank (39 after centring) the SVD's arbitrary orthonormal completion is used
+    assert pca_basis(X, 40)[1].shape == (40, 300)
+
+
 def test_pca_grid():
     assert pca_grid(234, 20) == list(range(21))
     assert pca_grid(5, 20) == [0, 1, 2, 3, 4, 5]

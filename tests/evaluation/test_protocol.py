@@ -1,0 +1,40 @@
+"""The (affordance, split) jobs: the ablation refit at the trained d is the train stage's fit."""
+
+import numpy as np
+import pytest
+
+from affordlearn.evaluation.protocol import lmca_fixed_params, train_lmca_split
+from affordlearn.evaluation.splits import stratified_folds
+
+MODEL = {"n_components": 3, "n_neighbors": 3, "max_iter": 60, "tol": 1e-5, "cs": [1.0, 10.0],
+         "lams": [3.0, 30.0]}
+
+
+def _split(seed=0, n=90, D=30):
+    rng = np.random.default_rng(seed)
+    y = rng.random(n) < 0.3
+    X = rng.normal(size=(n, D))
+    X[:, :4] += 2.0 * y[:, None]
+    train = np.zeros(n, dtype=bool)
+    train[rng.permutation(n)[: int(0.7 * n)]] = True
+    fold = np.zeros(n, dtype=int)
+    fold[train] = stratified_folds(y[train], 3, np.random.default_rng(seed))
+    return X, y, train, fold
+
+
+def test_ablation_refit_at_the_trained_dimension_reproduces_the_trained_map():
+    X, y, train, fold = _split()
+    trained = train_lmca_split(X, y, train, fold, MODEL, seed=0)
+    again = lmca_fixed_params(X, y, train, MODEL, trained["c"], trained["lam"], 3, seed=0)
+    assert again["f1"] == trained["scores"]["f1"]
+    assert again["accuracy"] == trained["scores"]["accuracy"]
+    assert again["frac_nonzero"] == trained["frac_nonzero"]
+
+
+@pytest.mark.parametrize("d", [1, 5])
+def test_ablation_refit_at_other_dimensions_scores_the_informative_columns(d):
+    X, y, train, fold = _split(seed=1)
+    trained = train_lmca_split(X, y, train, fold, MODEL, seed=0)
+    scores = lmca_fixed_params(X, y, train, MODEL, trained["c"], trained["lam"], d, seed=0)
+    assert 0.0 < scores["frac_nonzero"] <= 1.0
+    assert scores["f1"] > 0.5  # 4 columns shifted by 2 sd: separable in any d >= 1
