@@ -53,7 +53,7 @@ def train_lmca_split(
     X : ndarray (N, D), raw features; y : ndarray (N,) binary labels
     train_mask : ndarray of bool (N,)
     fold : ndarray of int (N,), CV fold of every training sample (ignored for test samples)
-    model : the ``model`` config (n_components, n_neighbors, max_iter, tol, cs, lams)
+    model : the ``lmca`` config (n_components, n_neighbors, max_iter, cv_max_iter, tol, cs, lams)
     seed : int, the estimator's random_state
 
     Returns
@@ -70,7 +70,9 @@ def train_lmca_split(
     y_test = np.asarray(y, dtype=bool)[~train_mask]
     cs = [float(v) for v in model["cs"]]
     lams = [float(v) for v in model["lams"]]
+    cv_max_iter = model.get("cv_max_iter")
     search = LMCACV(cs=cs, lams=lams, cv=folds_to_indices(np.asarray(fold)[train_mask]),
+                    cv_max_iter=None if cv_max_iter is None else int(cv_max_iter),
                     random_state=int(seed), **_lmca_kwargs(model))
     search.fit(Xs_train, y_train.astype(int))
     y_pred = np.asarray(search.predict(Xs_test)).astype(bool)

@@ -60,6 +60,34 @@ def test_cv_results_are_consistent(planted_cv):
     assert cv.components_.shape == (3, X.shape[1])
 
 
+def test_refit_is_a_fresh_fit_at_the_chosen_pair(planted_cv):
+    X, y, cv = planted_cv
+    fresh = LMCAClassifier(c=cv.best_c_, lam=cv.best_lam_, max_iter=cv.max_iter, tol=cv.tol).fit(X, y)
+    assert np.array_equal(cv.components_, fresh.components_)
+
+
+def test_cv_max_iter_bounds_the_fold_solves_and_max_iter_the_refit(monkeypatch):
+    import affordlearn.learn._lmca as lmca_module
+    import affordlearn.learn._path as path_module
+
+    budgets = {"cv": set(), "refit": set()}
+
+    def recording(where, solve):
+        def wrapper(*args, **kwargs):
+            budgets[where].add(kwargs["max_iter"])
+            return solve(*args, **kwargs)
+        return wrapper
+
+    monkeypatch.setattr(path_module, "solve_path", recording("cv", path_module.solve_path))
+    monkeypatch.setattr(lmca_module, "solve_path", recording("refit", lmca_module.solve_path))
+    X, y = planted(n_samples=60, n_positive=25)
+    LMCACV(cs=[1.0], lams=[10.0, 100.0], cv=3, max_iter=40, cv_max_iter=7, random_state=0).fit(X, y)
+    assert budgets == {"cv": {7}, "refit": {40}}
+    budgets = {"cv": set(), "refit": set()}
+    LMCACV(cs=[1.0], lams=[10.0, 100.0], cv=3, max_iter=40, random_state=0).fit(X, y)
+    assert budgets == {"cv": {40}, "refit": {40}}
+
+
 def test_one_standard_error_rule_prefers_the_sparsest_close_pair():
     cs, lams = np.array([0.1, 1.0]), np.array([10.0, 100.0, 1000.0])
     fold = np.full((2, 3, 4), 0.5)
