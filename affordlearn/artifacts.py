@@ -143,7 +143,11 @@ def load(outputs_root: str | Path, stage: str, key: str) -> Artifact:
 
 
 def find_latest(outputs_root: str | Path, stage: str) -> Artifact | None:
-    """The most recently finished complete artifact of ``stage``, or None."""
+    """The most recently finished complete artifact of ``stage``, or None.
+
+    Artifacts written for a purpose (``purpose=predict``: the extract of new captures) are not
+    candidates: after a prediction, ``affordlearn train`` still trains on the labelled features.
+    """
     root = Path(outputs_root) / stage
     if not root.is_dir():
         return None
@@ -152,7 +156,7 @@ def find_latest(outputs_root: str | Path, stage: str) -> Artifact | None:
         if not folder.is_dir() or folder.name.startswith("."):
             continue
         manifest = read_manifest(folder)
-        if manifest is None:
+        if manifest is None or manifest.get("purpose"):
             continue
         finished = float(manifest.get("timings", {}).get("finished_unix", 0.0))
         if best is None or finished > best[0]:
@@ -278,6 +282,11 @@ def produce(
     """
     inputs = dict(inputs or {})
     outputs_root = Path(cfg.get("outputs_root", "outputs"))
+    # ``purpose`` (e.g. "predict": featurising new, unlabelled captures) keeps an artifact out of
+    # the "latest <stage>" lookup of later stages; it is part of the key only when set.
+    purpose = cfg.get("purpose")
+    if purpose:
+        config = {**config, "purpose": str(purpose)}
     key = compute_key(stage, config, inputs)
     stage_root = outputs_root / stage
     final = stage_root / key
@@ -322,6 +331,7 @@ def produce(
             "stage": stage,
             "key": key,
             "status": "complete",
+            **({"purpose": str(purpose)} if purpose else {}),
             "config": effective_config(config),
             "inputs": {name: {"stage": a.stage, "key": a.key, "path": str(a.path)} for name, a in inputs.items()},
             "files": files,

@@ -87,3 +87,21 @@ def test_incomplete_folder_is_not_taken_for_complete(tmp_path):
     assert artifacts.find_latest(tmp_path, "up") is None
     (folder / "manifest.json").write_text('{"status": "compl')  # torn write
     assert artifacts.find_latest(tmp_path, "up") is None
+
+
+def test_artifacts_made_for_predict_are_never_the_latest(tmp_path):
+    labelled = artifacts.produce(_cfg(tmp_path), "features", config={"p": 1},
+                                 build=lambda out: (out.dir / "x").write_text("train"))
+    for_predict = artifacts.produce(_cfg(tmp_path, purpose="predict"), "features", config={"p": 1},
+                                    build=lambda out: (out.dir / "x").write_text("new"))
+    assert for_predict.key != labelled.key  # same config, different purpose: a separate artifact
+    assert for_predict.manifest["purpose"] == "predict" and "purpose" not in labelled.manifest
+    assert artifacts.find_latest(tmp_path, "features").key == labelled.key
+    assert artifacts.resolve_input(_cfg(tmp_path), "features").key == labelled.key
+    # asked for by key, it is still found
+    assert artifacts.resolve_input(_cfg(tmp_path, inputs={"features": for_predict.key}), "features").key \
+        == for_predict.key
+    only = tmp_path / "other"
+    artifacts.produce(_cfg(only, purpose="predict"), "features", config={}, build=lambda out: None)
+    with pytest.raises(AffordlearnError, match="no complete features artifact"):
+        artifacts.resolve_input(_cfg(only), "features")

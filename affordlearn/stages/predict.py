@@ -81,6 +81,7 @@ def extract_config(cfg: DictConfig, features: artifacts.Artifact) -> DictConfig:
             if "segment" in seg.config:
                 ext.segment = OmegaConf.create(seg.config["segment"])
         ext.features.reuse_models_from = features.key
+        ext.purpose = "predict"  # never the "latest" ingest/segment/features of a later stage
     return ext
 
 

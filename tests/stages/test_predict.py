@@ -72,6 +72,7 @@ def test_predict_votes_with_every_split(trained, tmp_path, monkeypatch):
     # extract was asked to reuse the model's codebooks and material model, without labels
     assert calls[0].features.reuse_models_from == features.key
     assert calls[0].ingest.require_labels is False
+    assert calls[0].purpose == "predict"  # its artifacts never become the "latest" features
     assert calls[0].captures == str(captures.resolve())
 
     per_capture = json.loads((result.path / "predictions.json").read_text())
