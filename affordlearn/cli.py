@@ -6,10 +6,17 @@ The CLI holds no logic: it only picks the stage module and hands it the rest of 
 from __future__ import annotations
 
 import importlib
+import os
 import sys
 
-from affordlearn import __version__
-from affordlearn.stages import STAGES
+# One BLAS/OpenMP thread per process unless the user says otherwise: the stages parallelise
+# across processes (n_jobs), and a multi-threaded BLAS in the main process changes float
+# summation order from run to run, which made the material model differ between two runs.
+for _variable in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_variable, "1")
+
+from affordlearn import __version__  # noqa: E402 (after the thread defaults)
+from affordlearn.stages import STAGES  # noqa: E402
 
 
 def usage() -> str:

@@ -35,6 +35,7 @@ import numpy as np
 from sklearn.mixture import GaussianMixture
 from sklearn.model_selection import StratifiedKFold
 from sklearn.svm import LinearSVC
+from threadpoolctl import threadpool_limits
 
 from affordlearn.errors import AffordlearnError
 
@@ -282,8 +283,11 @@ class MaterialClassifier:
         self.pca_components_ = components * signs[:, None]
         projected = centred @ self.pca_components_.T
         # float32 EM is 2-3x faster; the fitted parameters are kept (and used) in float64.
-        gmm = GaussianMixture(n_components=self.n_gmm, covariance_type="diag", reg_covar=1e-4,
-                              max_iter=100, random_state=seed).fit(projected.astype(np.float32))
+        # One BLAS thread: with several, float32 sums change order from run to run and EM
+        # amplifies that into a different model (seen: GMM means differing by 0.55).
+        with threadpool_limits(limits=1):
+            gmm = GaussianMixture(n_components=self.n_gmm, covariance_type="diag", reg_covar=1e-4,
+                                  max_iter=100, random_state=seed).fit(projected.astype(np.float32))
         self.gmm_weights_ = gmm.weights_.astype(np.float64)
         self.gmm_means_ = gmm.means_.astype(np.float64)
         self.gmm_variances_ = gmm.covariances_.astype(np.float64)
@@ -297,7 +301,8 @@ class MaterialClassifier:
         else:
             self.scaler_mean_, self.scaler_scale_ = np.zeros(X.shape[1]), np.ones(X.shape[1])
         svm = LinearSVC(C=self.svm_c, random_state=seed, max_iter=20000, dual="auto")
-        svm.fit((X - self.scaler_mean_) / self.scaler_scale_, labels)
+        with threadpool_limits(limits=1):
+            svm.fit((X - self.scaler_mean_) / self.scaler_scale_, labels)
         self.classes_ = [str(c) for c in svm.classes_]
         coef, intercept = svm.coef_.astype(np.float64), svm.intercept_.astype(np.float64)
         if len(self.classes_) == 2:
