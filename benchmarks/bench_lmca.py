@@ -5,14 +5,15 @@ Target: at N = 186 training points, D = 234, d = 3, k = 3, one LMCA fit takes at
 
     python benchmarks/bench_lmca.py                  # latest outputs/features/*/features.npz
     python benchmarks/bench_lmca.py --generator      # the planted-features generator instead
+    python benchmarks/bench_lmca.py --outputs DIR    # the latest DIR/features/*/features.npz
 
 Data: the latest features artifact with one affordance column of its labels.csv (the one whose
 positive share is nearest 15 %), else a generator: 266 samples, 20 informative columns (two
 clusters per class, 15 % positives), 20 redundant linear mixtures of them, 194 noise columns.
 Five stratified 70/30 splits (seed 0); a StandardScaler is fitted on each training part.
 
-Per split it times: LMCACV.fit (the default grid, what `train` runs), one cold LMCA fit at the
-chosen (c, lam), NCA(n_components=3) and LMNN(n_components=3, k=3). Every method is scored the
+Per split it times: LMCACV.fit with the grid and iteration budgets of conf/lmca/default.yaml
+(what `train` runs), one cold LMCA fit at the chosen (c, lam) (what the refit runs), NCA(n_components=3) and LMNN(n_components=3, k=3). Every method is scored the
 same way: 3-NN (scikit-learn) in its projected space. metric-learn 0.7.0 is broken on
 scikit-learn >= 1.8, so LMNN runs in a throwaway venv (/tmp/bench-metric-learn-venv, created if
 absent: metric-learn 0.7.0, scikit-learn 1.7.2) in a subprocess, exchanging .npy files.
@@ -66,10 +67,12 @@ report = {"seconds": times, "cpu": cpu_times, "sklearn": sklearn.__version__}
 """
 
 
-def load_data(use_generator: bool):
+def load_data(use_generator: bool, outputs: Path = REPO / "outputs"):
     """(X, y, description): a features artifact with one affordance, or the generator."""
     candidates = sorted(
-        (REPO / "outputs" / "features").glob("*/features.npz"), key=lambda p: p.stat().st_mtime
+        (p for p in (outputs / "features").glob("*/features.npz")
+         if (p.parent / "labels.csv").is_file()),
+        key=lambda p: p.stat().st_mtime,
     )
     if candidates and not use_generator:
         import pandas as pd
@@ -84,7 +87,7 @@ def load_data(use_generator: bool):
         if len(usable):
             name = (usable - 0.15).abs().idxmin()
             y = labels[name].to_numpy().astype(int)
-            return X, y, f"{path.relative_to(REPO)} affordance={name} ({y.sum()}/{y.size} positive)"
+            return X, y, f"{path} affordance={name} ({y.sum()}/{y.size} positive)"
     from sklearn.datasets import make_classification
 
     X, y = make_classification(
@@ -92,6 +95,15 @@ def load_data(use_generator: bool):
         n_clusters_per_class=2, weights=[0.85], class_sep=1.5, flip_y=0.01, random_state=0,
     )
     return X, y, f"generator: 266 x 234, 20 informative + 20 redundant, {y.sum()} positive"
+
+
+def lmca_train_config() -> dict:
+    """The grid and iteration budgets `train` uses (conf/lmca/default.yaml)."""
+    from omegaconf import OmegaConf
+
+    conf = OmegaConf.load(REPO / "conf" / "lmca" / "default.yaml")
+    return {"cs": [float(c) for c in conf.cs], "lams": [float(v) for v in conf.lams],
+            "max_iter": int(conf.max_iter), "cv_max_iter": int(conf.cv_max_iter), "tol": float(conf.tol)}
 
 
 def splits(X, y):
@@ -170,6 +182,8 @@ def run_lmnn(data, folder: Path):
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--generator", action="store_true", help="ignore features artifacts")
+    parser.add_argument("--outputs", type=Path, default=REPO / "outputs",
+                        help="outputs root holding the features artifact (default: ./outputs)")
     args = parser.parse_args()
 
     from sklearn.neighbors import NeighborhoodComponentsAnalysis
@@ -177,7 +191,10 @@ def main() -> None:
 
     from affordlearn.learn import LMCACV, LMCAClassifier
 
-    X, y, description = load_data(args.generator)
+    X, y, description = load_data(args.generator, args.outputs)
+    train_grid = lmca_train_config()
+    print(f"LMCACV grid (conf/lmca/default.yaml): cs={train_grid['cs']} lams={train_grid['lams']} "
+          f"max_iter={train_grid['max_iter']} cv_max_iter={train_grid['cv_max_iter']}")
     data = list(splits(X, y))
     print(f"data: {description}")
     print(f"splits: {N_SPLITS} stratified 70/30, N_train = {data[0][0].shape[0]}, "
@@ -192,14 +209,15 @@ def main() -> None:
     chosen = []
     with threadpool_limits(1):
         for X_train, y_train, X_test, y_test in data:
-            cv, wall, cpu = timed(lambda: LMCACV(random_state=0).fit(X_train, y_train))
+            cv, wall, cpu = timed(lambda: LMCACV(random_state=0, **train_grid).fit(X_train, y_train))
             rows["LMCACV"]["wall"].append(wall)
             rows["LMCACV"]["cpu"].append(cpu)
             L = cv.components_
             rows["LMCACV"]["f1"].append(knn_f1(X_train @ L.T, y_train, X_test @ L.T, y_test))
             chosen.append((cv.best_c_, cv.best_lam_, cv.selected_features_.size / X.shape[1]))
 
-            lmca = LMCAClassifier(c=cv.best_c_, lam=cv.best_lam_)
+            lmca = LMCAClassifier(c=cv.best_c_, lam=cv.best_lam_, max_iter=train_grid["max_iter"],
+                                  tol=train_grid["tol"])
             best = min((timed(lambda: lmca.fit(X_train, y_train)) for _ in range(3)),
                        key=lambda result: result[1])
             rows["LMCA"]["wall"].append(best[1])
@@ -232,7 +250,7 @@ def main() -> None:
           f"{'median F1':>10} {'mean F1':>8}")
     labels = {
         "LMCA": "LMCA-R, one cold fit at the CV-chosen (c, lam)",
-        "LMCACV": "LMCACV.fit (default grid 3 x 3, 5-fold, refit)",
+        "LMCACV": f"LMCACV.fit (train's grid {len(train_grid['cs'])} x {len(train_grid['lams'])}, 5-fold, refit)",
         "NCA": "sklearn NeighborhoodComponentsAnalysis(d=3)",
         "LMNN": "metric-learn LMNN(d=3, k=3), sklearn 1.7.2",
     }

@@ -111,21 +111,23 @@ def target_neighbors(X, y, n_neighbors):
         nearest first (equal distances in index order; which of several points
         tied with the k-th is kept is deterministic but unspecified).
     """
-    sq_norms = np.einsum("ij,ij->i", X, X)
-    dist = sq_norms[:, None] + sq_norms[None, :] - 2.0 * (X @ X.T)
-    other_class = y[:, None] != y[None, :]
-    dist[other_class] = np.inf
-    np.fill_diagonal(dist, np.inf)
-    k = min(n_neighbors, dist.shape[1] - 1)
-    # the k smallest per row (a partial sort), then ordered by (distance, index)
-    nearest = np.argpartition(dist, k - 1, axis=1)[:, :k] if k > 0 else np.zeros((len(y), 0), int)
-    nearest_dist = np.take_along_axis(dist, nearest, axis=1)
-    order = np.lexsort((nearest, nearest_dist), axis=1)
-    targets = np.take_along_axis(nearest, order, axis=1)
-    if targets.shape[1] < n_neighbors or not np.isfinite(
-        np.take_along_axis(dist, targets, axis=1)
-    ).all():
-        raise ValueError(f"a class has fewer than n_neighbors + 1 = {n_neighbors + 1} members")
+    y = np.asarray(y)
+    targets = np.empty((y.shape[0], n_neighbors), dtype=np.int64)
+    # Distances only within each class (the others can never be targets): a fraction of the
+    # N x N work when one class is small, as for most affordances.
+    for label in np.unique(y):
+        members = np.flatnonzero(y == label)
+        if members.size < n_neighbors + 1:
+            raise ValueError(f"a class has fewer than n_neighbors + 1 = {n_neighbors + 1} members")
+        block = X[members]
+        sq_norms = np.einsum("ij,ij->i", block, block)
+        dist = sq_norms[:, None] + sq_norms[None, :] - 2.0 * (block @ block.T)
+        np.fill_diagonal(dist, np.inf)
+        # the k smallest per row (a partial sort), then ordered by (distance, index)
+        nearest = np.argpartition(dist, n_neighbors - 1, axis=1)[:, :n_neighbors]
+        nearest_dist = np.take_along_axis(dist, nearest, axis=1)
+        order = np.lexsort((nearest, nearest_dist), axis=1)
+        targets[members] = members[np.take_along_axis(nearest, order, axis=1)]
     return targets
 
 
