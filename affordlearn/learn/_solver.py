@@ -240,7 +240,7 @@ def pca_components(X, n_components, random_state):
     n_samples, n_features = Xc.shape
     rank = min(n_components + 6, n_samples, n_features)
     basis = Xc @ random_state.standard_normal((n_features, rank))
-    for _ in range(2):
+    for _ in range(4):
         basis, _ = np.linalg.qr(basis)
         basis, _ = np.linalg.qr(Xc @ (Xc.T @ basis))
     _, _, vt = np.linalg.svd(basis.T @ Xc, full_matrices=False)
@@ -296,10 +296,10 @@ def single_blas_thread():
 CONTINUATION = (1e-2, 1e-1)
 # The warm-up solutions are discarded and only need to bring L near a
 # discriminative map, so they are solved loosely and briefly (on the benchmark
-# data, 20 iterations per stage gave the same F1 and support as 300; on the synthetic
-# dataset, 10 gave the same mean test F1 and kept-feature share as 20 over 23 x 9 refits).
+# data, 20 iterations per stage gave the same F1 and support as 300. With 10, the synthetic
+# dataset's Table 1 kept 40 % of the features instead of 37 % at the same F1).
 _WARMUP_TOL = 1e-3
-_WARMUP_MAX_ITER = 10
+_WARMUP_MAX_ITER = 20
 
 
 def solve_path(X, problem, start, *, c, lams, max_iter, tol, cold):
