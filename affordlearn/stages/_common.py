@@ -36,3 +36,22 @@ def hydra_stage(name: str, run: Callable[[DictConfig], object]) -> Callable[[], 
 
     main.__name__ = f"{name}_main"
     return main
+
+
+def folder_or_latest_synth(cfg: DictConfig, configured, subfolder: str, what: str, key: str, hint: str):
+    """A configured folder, or ``subfolder`` of the latest synth artifact (the default dataset).
+
+    Returns ``(path, inputs)``: with a synth artifact, ``inputs`` is ``{"synth": artifact}`` so its
+    key (not the folder's absolute path, which depends on where outputs live) enters the key.
+    """
+    from affordlearn import artifacts
+
+    if configured:
+        path = Path(str(configured)).expanduser().resolve()
+        if not path.is_dir():
+            raise AffordlearnError(f"{path}: {what} not found ({key})")
+        return path, {}
+    synth = artifacts.resolve_input(cfg, "synth", required=False)
+    if synth is None:
+        raise AffordlearnError(f"no {what}: {hint}")
+    return synth.path / subfolder, {"synth": synth}

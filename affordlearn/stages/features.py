@@ -41,7 +41,7 @@ from affordlearn.features.vector import (
     point_group_names,
 )
 from affordlearn.parallel import parallel_map
-from affordlearn.stages._common import hydra_stage
+from affordlearn.stages._common import folder_or_latest_synth, hydra_stage
 from affordlearn.stages.segment import read_index
 
 log = logging.getLogger("affordlearn.features")
@@ -95,19 +95,10 @@ def load_feature_models(artifact: artifacts.Artifact, params: FeatureParams, emb
 
 def material_folder(cfg: DictConfig) -> tuple[Path, dict[str, artifacts.Artifact]]:
     """``features.material.folder``, or the ``materials/`` of the latest synth artifact."""
-    folder = cfg.features.material.folder
-    if folder:
-        path = Path(str(folder)).expanduser().resolve()
-        if not path.is_dir():
-            raise AffordlearnError(f"{path}: material image folder not found (features.material.folder)")
-        return path, {}
-    synth = artifacts.resolve_input(cfg, "synth", required=False)
-    if synth is None:
-        raise AffordlearnError(
-            "no material image folder: set features.material.folder=<folder with one subfolder per "
-            "material>, or run `affordlearn synth` (it writes one)"
-        )
-    return synth.file("materials"), {"synth": synth}
+    return folder_or_latest_synth(
+        cfg, cfg.features.material.folder, "materials", "material image folder", "features.material.folder",
+        "set features.material.folder=<folder with one subfolder per material>, or run `affordlearn synth` "
+        "(it writes one)")
 
 
 def describe_one(task: dict[str, Any]):
@@ -155,7 +146,9 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
     else:
         folder, synth_inputs = material_folder(cfg)
         inputs.update(synth_inputs)
-    config = {"features": cfg.features, "seed": seed, "material_folder": str(folder) if folder else None}
+    # A synth artifact's folder is identified by its key (in inputs), not by where outputs live.
+    config = {"features": cfg.features, "seed": seed,
+              "material_folder": str(folder) if folder and "synth" not in inputs else None}
 
     def build(out: artifacts.Staging) -> None:
         embedder, reason = load_embedder_from_config(cfg)

@@ -20,7 +20,7 @@ from affordlearn.capture.dataset import (
 )
 from affordlearn.errors import AffordlearnError
 from affordlearn.logs import progress
-from affordlearn.stages._common import hydra_stage
+from affordlearn.stages._common import folder_or_latest_synth, hydra_stage
 
 log = logging.getLogger("affordlearn.ingest")
 
@@ -32,18 +32,9 @@ INDEX_COLUMNS = [
 
 def dataset_root(cfg: DictConfig) -> tuple[Path, dict[str, artifacts.Artifact]]:
     """The capture folder: ``captures=...`` or, by default, the latest synth artifact's."""
-    if cfg.get("captures"):
-        root = Path(str(cfg.captures)).expanduser().resolve()
-        if not root.is_dir():
-            raise AffordlearnError(f"{root}: capture folder not found")
-        return root, {}
-    synth = artifacts.resolve_input(cfg, "synth", required=False)
-    if synth is None:
-        raise AffordlearnError(
-            "no capture folder: pass captures=<folder>, or run `affordlearn synth` first "
-            "to make the default synthetic dataset"
-        )
-    return synth.path / "captures", {"synth": synth}
+    return folder_or_latest_synth(
+        cfg, cfg.get("captures"), "captures", "capture folder", "captures=",
+        "pass captures=<folder>, or run `affordlearn synth` first to make the default synthetic dataset")
 
 
 def run(cfg: DictConfig) -> artifacts.Artifact:
