@@ -21,6 +21,7 @@ import platform
 import shutil
 import sys
 import time
+from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Mapping
@@ -140,6 +141,41 @@ def load(outputs_root: str | Path, stage: str, key: str) -> Artifact:
     if manifest is None:
         raise AffordlearnError(f"{folder}: no complete {stage} artifact with key {key}")
     return Artifact(stage, str(key), folder, manifest)
+
+
+def load_reference(outputs_root: str | Path, ref: Mapping) -> Artifact:
+    """Load a manifest input reference, preferring ``outputs_root`` and falling back to its recorded path."""
+    try:
+        return load(outputs_root, ref["stage"], ref["key"])
+    except AffordlearnError:
+        recorded = Path(str(ref.get("path", "")))
+        manifest = read_manifest(recorded) if recorded.name else None
+        if manifest is None:
+            raise
+        return Artifact(ref["stage"], ref["key"], recorded, manifest)
+
+
+def upstream(outputs_root: str | Path, art: Artifact, stage: str) -> Artifact:
+    """The artifact of ``stage`` that ``art`` was (transitively) built from, via manifest inputs.
+
+    Following the chain rather than taking the latest artifact keeps, e.g., the colour images
+    and per-point codes consistent with the features the transforms were trained on.
+    """
+    queue = deque([art])
+    seen = {(art.stage, art.key)}
+    while queue:
+        current = queue.popleft()
+        if current.stage == stage:
+            return current
+        for ref in (current.manifest.get("inputs") or {}).values():
+            ident = (ref.get("stage"), ref.get("key"))
+            if None in ident or ident in seen:
+                continue
+            seen.add(ident)
+            queue.append(load_reference(outputs_root, ref))
+    raise AffordlearnError(
+        f"{art.path / MANIFEST}: {art.stage} artifact {art.key} was not built from any {stage} artifact"
+    )
 
 
 def find_latest(outputs_root: str | Path, stage: str) -> Artifact | None:

@@ -1,7 +1,7 @@
 """File handling shared by the analysis stages (select, associate, project, report).
 
-Reading the train and features artifacts, following the manifest chain from one artifact to
-the inputs it was built from, and saving figures with fixed metadata.
+Reading the train and features artifacts, collecting an artifact's provenance, and saving
+figures with fixed metadata.
 """
 
 from __future__ import annotations
@@ -25,41 +25,6 @@ PDF_METADATA = {"CreationDate": None, "ModDate": None, "Producer": "affordlearn"
 PNG_METADATA = {"Software": "affordlearn"}
 
 
-def upstream(outputs_root: str | Path, art: artifacts.Artifact, stage: str) -> artifacts.Artifact:
-    """The artifact of ``stage`` that ``art`` was (transitively) built from, via manifest inputs.
-
-    Following the chain rather than taking the latest artifact keeps, e.g., the colour images
-    and per-point codes consistent with the features the transforms were trained on.
-    """
-    queue = deque([art])
-    seen = {(art.stage, art.key)}
-    while queue:
-        current = queue.popleft()
-        if current.stage == stage:
-            return current
-        for ref in (current.manifest.get("inputs") or {}).values():
-            ident = (ref.get("stage"), ref.get("key"))
-            if None in ident or ident in seen:
-                continue
-            seen.add(ident)
-            queue.append(_load_ref(outputs_root, ref))
-    raise AffordlearnError(
-        f"{art.path / artifacts.MANIFEST}: {art.stage} artifact {art.key} was not built from any {stage} artifact"
-    )
-
-
-def _load_ref(outputs_root: str | Path, ref: dict) -> artifacts.Artifact:
-    """Load an input reference, preferring ``outputs_root`` and falling back to its recorded path."""
-    try:
-        return artifacts.load(outputs_root, ref["stage"], ref["key"])
-    except AffordlearnError:
-        recorded = Path(str(ref.get("path", "")))
-        manifest = artifacts.read_manifest(recorded) if recorded.name else None
-        if manifest is None:
-            raise
-        return artifacts.Artifact(ref["stage"], ref["key"], recorded, manifest)
-
-
 def provenance_chain(outputs_root: str | Path, roots: Iterable[artifacts.Artifact]) -> list[artifacts.Artifact]:
     """Every artifact reachable from ``roots`` through manifest inputs (roots included), deduplicated."""
     found: dict[tuple[str, str], artifacts.Artifact] = {}
@@ -73,7 +38,7 @@ def provenance_chain(outputs_root: str | Path, roots: Iterable[artifacts.Artifac
         for ref in (current.manifest.get("inputs") or {}).values():
             if (ref.get("stage"), ref.get("key")) not in found:
                 try:
-                    queue.append(_load_ref(outputs_root, ref))
+                    queue.append(artifacts.load_reference(outputs_root, ref))
                 except AffordlearnError as err:
                     log.warning("provenance: %s", err)
     return list(found.values())

@@ -16,7 +16,7 @@ from affordlearn.analysis.association import SHRINKAGE_ESTIMATORS, kl_matrix, ne
 from affordlearn.analysis.selection import column_magnitudes, per_split_normalised_weights
 from affordlearn.analysis.table2 import comparison_markdown, shared_by_chance, table2_frame, table2_latex, table2_markdown
 from affordlearn.errors import AffordlearnError
-from affordlearn.stages._analysis import read_columns, read_labels, save_figure, trained_affordances, upstream
+from affordlearn.stages._analysis import read_columns, read_labels, save_figure, trained_affordances
 from affordlearn.stages._common import hydra_stage
 
 FLOAT_FORMAT = "%.10g"
@@ -24,7 +24,7 @@ FLOAT_FORMAT = "%.10g"
 
 def run(cfg) -> artifacts.Artifact:
     train = artifacts.resolve_input(cfg, "train")
-    features = upstream(cfg.get("outputs_root", "outputs"), train, "features")
+    features = artifacts.upstream(cfg.get("outputs_root", "outputs"), train, "features")
     settings = cfg.associate
     if settings.estimator not in SHRINKAGE_ESTIMATORS:
         raise AffordlearnError(f"associate.estimator={settings.estimator}: choose one of {', '.join(SHRINKAGE_ESTIMATORS)}")

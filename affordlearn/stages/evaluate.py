@@ -83,10 +83,7 @@ def _ablation_job(item: dict[str, Any], X: np.ndarray, model: dict[str, Any]) ->
 
 def run(cfg: DictConfig) -> artifacts.Artifact:
     train = artifacts.resolve_input(cfg, "train")
-    features_key = train.manifest.get("inputs", {}).get("features", {}).get("key")
-    if not features_key:
-        raise AffordlearnError(f"{train.path / artifacts.MANIFEST}: no features input recorded")
-    features = artifacts.load(cfg.get("outputs_root", "outputs"), "features", features_key)
+    features = artifacts.upstream(cfg.get("outputs_root", "outputs"), train, "features")
     X, captures, _, labels = load_features(features)
     labels_path = features.path / "labels.csv"
     trained = list(train.config.get("affordances", []))

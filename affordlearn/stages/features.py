@@ -124,10 +124,7 @@ def describe_one(task: dict[str, Any]):
 
 def run(cfg: DictConfig) -> artifacts.Artifact:
     seg = artifacts.resolve_input(cfg, "segment")
-    ingest_key = seg.manifest.get("inputs", {}).get("ingest", {}).get("key")
-    if not ingest_key:
-        raise AffordlearnError(f"{seg.path / artifacts.MANIFEST}: segment artifact names no ingest input")
-    ingest = artifacts.load(cfg.get("outputs_root", "outputs"), "ingest", ingest_key)
+    ingest = artifacts.upstream(cfg.get("outputs_root", "outputs"), seg, "ingest")
     rows, root = read_index(ingest)
     affordances = json.loads(ingest.file("affordances.json").read_text())
     with open(seg.file("segments.csv"), newline="") as f:

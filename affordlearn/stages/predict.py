@@ -50,10 +50,9 @@ def resolve_model(cfg: DictConfig) -> artifacts.Artifact:
 def trained_features(cfg: DictConfig, train: artifacts.Artifact) -> artifacts.Artifact:
     """The features artifact the model was trained on; it must live under ``outputs_root``,
     where extract's ``features.reuse_models_from`` looks for it."""
-    key = train.manifest.get("inputs", {}).get("features", {}).get("key")
-    if not key:
-        raise AffordlearnError(f"{train.path / artifacts.MANIFEST}: no features input recorded")
-    return artifacts.load(cfg.get("outputs_root", "outputs"), "features", key)
+    outputs_root = cfg.get("outputs_root", "outputs")
+    features = artifacts.upstream(outputs_root, train, "features")
+    return artifacts.load(outputs_root, "features", features.key)
 
 
 def extract_config(cfg: DictConfig, features: artifacts.Artifact) -> DictConfig:

@@ -21,7 +21,7 @@ from affordlearn.analysis.projection import normalise_by_max, point_group_weight
 from affordlearn.analysis.render import render_importance
 from affordlearn.analysis.selection import column_magnitudes, mean_normalised_weights
 from affordlearn.errors import AffordlearnError
-from affordlearn.stages._analysis import read_columns, read_groups, read_labels, save_figure, trained_affordances, upstream
+from affordlearn.stages._analysis import read_columns, read_groups, read_labels, save_figure, trained_affordances
 from affordlearn.stages._common import hydra_stage
 
 
@@ -110,9 +110,9 @@ def choose_captures(labels: pd.DataFrame, affordance: str, n_objects: int, rng: 
 def run(cfg) -> artifacts.Artifact:
     outputs_root = cfg.get("outputs_root", "outputs")
     train = artifacts.resolve_input(cfg, "train")
-    features = upstream(outputs_root, train, "features")
-    segment = upstream(outputs_root, features, "segment")
-    ingest = upstream(outputs_root, segment, "ingest")
+    features = artifacts.upstream(outputs_root, train, "features")
+    segment = artifacts.upstream(outputs_root, features, "segment")
+    ingest = artifacts.upstream(outputs_root, segment, "ingest")
     settings = cfg.project
 
     def build(out: artifacts.Staging) -> None:

@@ -13,7 +13,7 @@ import pandas as pd
 from affordlearn import artifacts
 from affordlearn.analysis import figures
 from affordlearn.analysis.selection import column_magnitudes, group_kl_to_uniform, group_sums, mean_normalised_weights
-from affordlearn.stages._analysis import read_columns, read_groups, read_labels, save_figure, trained_affordances, upstream
+from affordlearn.stages._analysis import read_columns, read_groups, read_labels, save_figure, trained_affordances
 from affordlearn.stages._common import hydra_stage
 
 FLOAT_FORMAT = "%.10g"
@@ -21,7 +21,7 @@ FLOAT_FORMAT = "%.10g"
 
 def run(cfg) -> artifacts.Artifact:
     train = artifacts.resolve_input(cfg, "train")
-    features = upstream(cfg.get("outputs_root", "outputs"), train, "features")
+    features = artifacts.upstream(cfg.get("outputs_root", "outputs"), train, "features")
 
     def build(out: artifacts.Staging) -> None:
         columns = read_columns(features)
