@@ -169,12 +169,12 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
             abl = parallel_map(partial(_ablation_job, X=X, model=model), items, n_jobs=int(cfg.n_jobs),
                                desc=f"evaluate ablation (d in {dims})")
             ablation_seconds = time.perf_counter() - abl_started
-            abl_rows = [{"affordance": it["affordance"], "split": it["split"], **r} for it, r in zip(items, abl)]
+            columns = ["affordance", "split", "d", "f1", "accuracy", "precision", "recall", "frac_nonzero"]
+            parts = [pd.DataFrame([{"affordance": it["affordance"], "split": it["split"], **r}
+                                   for it, r in zip(items, abl)], columns=columns)]
             if trained_d in dims:
-                abl_rows += [{"affordance": r["affordance"], "split": int(r["split"]), "d": trained_d,
-                              **{k: float(r[k]) for k in ("f1", "accuracy", "precision", "recall", "frac_nonzero")}}
-                             for _, r in lmca_rows[lmca_rows["status"] == "ok"].iterrows()]
-            abl_frame = pd.DataFrame(abl_rows).sort_values(["affordance", "split", "d"], kind="stable")
+                parts.append(per_split[per_split["method"] == "lmca"].assign(d=trained_d)[columns])
+            abl_frame = pd.concat(parts, ignore_index=True).sort_values(["affordance", "split", "d"], kind="stable")
             abl_frame.to_csv(out.dir / "ablation_per_split.csv", index=False, float_format="%.6g")
             abl_table = tables.ablation_frame(abl_frame)
             abl_table.to_csv(out.dir / "ablation.csv", index=False, float_format="%.6g")
