@@ -54,4 +54,4 @@ def folder_or_latest_synth(cfg: DictConfig, configured, subfolder: str, what: st
     synth = artifacts.resolve_input(cfg, "synth", required=False)
     if synth is None:
         raise AffordlearnError(f"no {what}: {hint}")
-    return synth.path / subfolder, {"synth": synth}
+    return synth.file(subfolder), {"synth": synth}
