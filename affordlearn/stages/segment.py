@@ -10,7 +10,6 @@ from __future__ import annotations
 import csv
 import json
 import logging
-from functools import partial
 from pathlib import Path
 from typing import Any
 

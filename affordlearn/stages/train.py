@@ -211,7 +211,7 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
 
     def build(out: artifacts.Staging) -> None:
         started = time.perf_counter()
-        n, d, D, S = X.shape[0], int(model["n_components"]), X.shape[1], int(split_cfg["n_splits"])
+        d, D, S = int(model["n_components"]), X.shape[1], int(split_cfg["n_splits"])
         plans, jobs = {}, []
         for affordance in affordances:
             y = binary_labels(labels, affordance, labels_path)
