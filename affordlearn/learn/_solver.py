@@ -116,9 +116,19 @@ def _group_penalty(L):
 
 
 @njit(cache=True)
-def _prox_step(Y, grad, step, lam, out):
-    """out = group_soft_threshold(Y - step * grad, step * lam), column by column."""
+def _prox_step(Y, grad, step, lam, out, kept):
+    """out = group_soft_threshold(Y - step * grad, step * lam), column by column.
+
+    Also lists the non-zero columns of `out` in ``kept[:n_kept]`` and returns
+    ``(n_kept, penalty, linear, quadratic)``: the group penalty of `out`, and
+    ``<grad, out - Y>`` and ``||out - Y||^2`` for the backtracking test, so that
+    one pass over the columns serves the whole trial step.
+    """
     threshold = step * lam
+    n_kept = 0
+    total_norm = 0.0
+    linear = 0.0
+    quadratic = 0.0
     for col in range(Y.shape[1]):
         sq = 0.0
         for row in range(Y.shape[0]):
@@ -127,60 +137,115 @@ def _prox_step(Y, grad, step, lam, out):
             sq += value * value
         norm = np.sqrt(sq)
         shrink = 1.0 - threshold / norm if norm > threshold else 0.0
+        if shrink > 0.0:
+            kept[n_kept] = col
+            n_kept += 1
+            total_norm += shrink * norm
         for row in range(Y.shape[0]):
             out[row, col] *= shrink
-
-
-@njit(cache=True)
-def _extrapolate(current, previous, beta, out):
-    """out = current + beta * (current - previous) (explicit loops compile fast)."""
-    for row in range(current.shape[0]):
-        for col in range(current.shape[1]):
-            out[row, col] = current[row, col] + beta * (current[row, col] - previous[row, col])
-
-
-def _value_and_grad(X, Z, targets, weights, class_bounds, row_class, c, gz, grad):
-    """Smooth objective at Z = X L^T; writes its gradient 2 (G Z)^T X into grad.
-
-    The products with X go through BLAS from Python (one thread): about twice as
-    fast as compiled loops at d = 3, and numba's own BLAS binding compiles slowly.
-    """
-    gz[:] = 0.0
-    value = _objective_kernel(Z, targets, weights, class_bounds, row_class, c, True, gz)
-    np.dot(gz.T, X, out=grad)
-    grad *= 2.0
-    return value
-
-
-@njit(cache=True)
-def _model_terms(L_new, Y, gradY):
-    """<grad f(Y), L_new - Y> and ||L_new - Y||^2 for the backtracking test."""
-    linear = 0.0
-    quadratic = 0.0
-    for row in range(Y.shape[0]):
-        for col in range(Y.shape[1]):
-            delta = L_new[row, col] - Y[row, col]
-            linear += gradY[row, col] * delta
+            delta = out[row, col] - Y[row, col]
+            linear += grad[row, col] * delta
             quadratic += delta * delta
-    return linear, quadratic
+    return n_kept, total_norm, linear, quadratic
+
+
+@njit(cache=True, fastmath=True)
+def _project_kept(XT, L, kept, n_kept, ZT, Z):
+    """Z = X[:, kept] @ L[:, kept].T from the transposed inputs XT (D x N).
+
+    After a proximal step most columns of L are often zero (a half to three
+    quarters at the lambdas `train` chooses): summing only the kept rows of XT
+    then reads a fraction of X. Four columns per pass over each row of ZT halve
+    the loads and stores of the single-column loop.
+    """
+    d, n = ZT.shape
+    for a in range(d):
+        z = ZT[a]
+        for i in range(n):
+            z[i] = 0.0
+        r = 0
+        while r + 3 < n_kept:
+            c0, c1, c2, c3 = kept[r], kept[r + 1], kept[r + 2], kept[r + 3]
+            w0, w1, w2, w3 = L[a, c0], L[a, c1], L[a, c2], L[a, c3]
+            x0, x1, x2, x3 = XT[c0], XT[c1], XT[c2], XT[c3]
+            for i in range(n):
+                z[i] += (w0 * x0[i] + w1 * x1[i]) + (w2 * x2[i] + w3 * x3[i])
+            r += 4
+        while r < n_kept:
+            col = kept[r]
+            weight, x = L[a, col], XT[col]
+            for i in range(n):
+                z[i] += weight * x[i]
+            r += 1
+    for i in range(n):
+        for a in range(d):
+            Z[i, a] = ZT[a, i]
+
+
+@njit(cache=True)
+def _fista_iteration(L, L_prev, Z, Z_prev, beta, step, lam, X, XT, Y, ZY, gz, gradY,
+                     L_new, Z_new, ZT, kept, targets, weights, class_bounds, row_class, c):
+    """One FISTA iteration up to the accepted step; the caller updates the iterates.
+
+    Extrapolates Y = L + beta (L - L_prev) (and, by linearity, ZY = X Y^T from Z
+    and Z_prev), takes the smooth gradient ``2 (G ZY)^T X`` at Y, then shrinks
+    the step until the proximal step L_new (with Z_new = X L_new^T) satisfies
+    the sufficient-decrease test. One compiled call per iteration, because each
+    call from Python costs a few microseconds.
+
+    Returns
+    -------
+    f_Y, f_new, penalty_new, step : float
+        Smooth objective at Y and at L_new, group penalty of L_new, and the
+        accepted step size.
+    """
+    for row in range(L.shape[0]):
+        for col in range(L.shape[1]):
+            Y[row, col] = L[row, col] + beta * (L[row, col] - L_prev[row, col])
+    for row in range(Z.shape[0]):
+        for col in range(Z.shape[1]):
+            ZY[row, col] = Z[row, col] + beta * (Z[row, col] - Z_prev[row, col])
+            gz[row, col] = 0.0
+    f_Y = _objective_kernel(ZY, targets, weights, class_bounds, row_class, c, True, gz)
+    for row in range(Z.shape[0]):
+        for col in range(Z.shape[1]):
+            gz[row, col] *= 2.0
+    np.dot(gz.T, X, gradY)
+    f_new, penalty_new = np.inf, np.inf
+    for _ in range(_MAX_BACKTRACKS):
+        n_kept, penalty_new, linear, quadratic = _prox_step(Y, gradY, step, lam, L_new, kept)
+        # Z_new from the kept columns alone when they are under half of them, else
+        # from BLAS (which reads all of X, but twice as fast per column)
+        if 2 * n_kept < L_new.shape[1]:
+            _project_kept(XT, L_new, kept, n_kept, ZT, Z_new)
+        else:
+            np.dot(X, L_new.T, Z_new)
+        f_new = _objective_kernel(Z_new, targets, weights, class_bounds, row_class, c, False, ZT)
+        # sufficient decrease: f below its quadratic upper model at Y
+        if f_new <= f_Y + linear + quadratic / (2.0 * step) + 1e-12 * abs(f_Y):
+            break
+        step *= _STEP_SHRINK
+    return f_Y, f_new, penalty_new, step
 
 
 def _fista(X, targets, weights, class_bounds, row_class, L, c, lam, max_iter, tol, step):
-    """The FISTA loop of :func:`minimize_lmca` over compiled pieces.
+    """The FISTA loop of :func:`minimize_lmca` around :func:`_fista_iteration`.
 
     The loop itself stays in Python: compiled as one function it took numba
     ~30 s to build on a first run, for ~20 us per iteration saved.
     """
     n, d = X.shape[0], L.shape[0]
-    kernel_args = (targets, weights, class_bounds, row_class, c)
+    XT = np.ascontiguousarray(X.T)
     gz = np.zeros((n, d))
     gradY = np.empty_like(L)
     Y = np.empty_like(L)
     ZY = np.empty((n, d))
+    ZT_work = np.empty((d, n))
+    kept = np.empty(L.shape[1], dtype=np.int64)
     Z = np.empty((n, d))
     Z_new = np.empty((n, d))
     np.dot(X, L.T, out=Z)
-    objective = np.inf  # set at the first iteration, which has no momentum
+    objective = fY = np.inf  # set at the first iteration, which has no momentum
     L_prev = L.copy()
     Z_prev = Z.copy()
     L_new = np.empty_like(L)
@@ -190,26 +255,14 @@ def _fista(X, targets, weights, class_bounds, row_class, L, c, lam, max_iter, to
     while n_iter < max_iter:
         n_iter += 1
         next_t = 0.5 * (1.0 + np.sqrt(1.0 + 4.0 * momentum_t * momentum_t))
-        beta = (momentum_t - 1.0) / next_t
-        if beta > 0.0:
-            _extrapolate(L, L_prev, beta, Y)
-            _extrapolate(Z, Z_prev, beta, ZY)  # X Y^T by linearity
-        else:
-            Y[:] = L
-            ZY[:] = Z
-        fY = _value_and_grad(X, ZY, *kernel_args, gz, gradY)
+        beta = max((momentum_t - 1.0) / next_t, 0.0)
+        fY, f_new, penalty_new, step = _fista_iteration(
+            L, L_prev, Z, Z_prev, beta, step, lam, X, XT, Y, ZY, gz, gradY,
+            L_new, Z_new, ZT_work, kept, targets, weights, class_bounds, row_class, c,
+        )
         if n_iter == 1:
             objective = fY + lam * _group_penalty(L)
-        for _ in range(_MAX_BACKTRACKS):
-            _prox_step(Y, gradY, step, lam, L_new)
-            np.dot(X, L_new.T, out=Z_new)
-            f_new = _objective_kernel(Z_new, *kernel_args, False, gz)
-            linear, quadratic = _model_terms(L_new, Y, gradY)
-            # sufficient decrease: f below its quadratic upper model at Y
-            if f_new <= fY + linear + quadratic / (2.0 * step) + 1e-12 * abs(fY):
-                break
-            step *= _STEP_SHRINK
-        objective_new = f_new + lam * _group_penalty(L_new)
+        objective_new = f_new + lam * penalty_new
         if objective_new > objective and beta > 0.0:
             # Momentum overshot: restart from L without it (the same iteration again).
             momentum_t = 1.0
@@ -226,7 +279,6 @@ def _fista(X, targets, weights, class_bounds, row_class, L, c, lam, max_iter, to
             converged = True
             break
     return L, objective, n_iter, step, converged
-
 
 
 def pca_components(X, n_components, random_state):

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from affordlearn.learn import group_soft_threshold, lmca_objective, smooth_hinge
-from affordlearn.learn._objective import TripletProblem, target_neighbors
+from affordlearn.learn._objective import TripletProblem, penalty, target_neighbors
 
 
 def brute_force_objective(X, y, L, c, lam, k):
@@ -101,13 +101,47 @@ def test_target_neighbors_are_nearest_same_class_points():
     assert targets[4].tolist() == [5, 3]
 
 
+def test_target_neighbors_order_ties_by_index_and_match_a_full_sort():
+    # points on a line at integer positions: many exact distance ties
+    rng = np.random.default_rng(7)
+    X = rng.integers(0, 6, size=(40, 1)).astype(float)
+    y = rng.integers(0, 2, size=40)
+    targets = target_neighbors(X, y, 3)
+    for i in range(40):
+        same = [j for j in range(40) if j != i and y[j] == y[i]]
+        expected = sorted(same, key=lambda j: ((X[i, 0] - X[j, 0]) ** 2, j))[:3]
+        assert targets[i].tolist() == expected
+
+
 def test_compiled_proximal_step_is_the_group_soft_threshold():
     from affordlearn.learn._solver import _prox_step
 
     rng = np.random.default_rng(3)
     Y, grad = rng.normal(size=(3, 40)), rng.normal(size=(3, 40))
     out = np.empty_like(Y)
-    _prox_step(Y, grad, 0.1, 12.0, out)
+    kept = np.full(40, -1, dtype=np.int64)
+    n_kept, pen, linear, quadratic = _prox_step(Y, grad, 0.1, 12.0, out, kept)
     expected = group_soft_threshold(Y - 0.1 * grad, 1.2)
     assert np.allclose(out, expected, rtol=0, atol=1e-14)
     assert 0 < np.sum(np.all(out == 0, axis=0)) < 40
+    # the by-products of the same pass: kept columns, penalty, backtracking model terms
+    nonzero = np.flatnonzero(np.any(expected != 0, axis=0))
+    assert n_kept == nonzero.size and kept[:n_kept].tolist() == nonzero.tolist()
+    assert pen == pytest.approx(penalty(expected), rel=1e-12)
+    assert linear == pytest.approx(np.sum(grad * (expected - Y)), rel=1e-12)
+    assert quadratic == pytest.approx(np.sum((expected - Y) ** 2), rel=1e-12)
+
+
+def test_projection_over_kept_columns_equals_the_full_product():
+    from affordlearn.learn._solver import _project_kept
+
+    rng = np.random.default_rng(4)
+    X, L = rng.normal(size=(30, 12)), rng.normal(size=(3, 12))
+    L[:, [0, 4, 5, 11]] = 0.0
+    kept = np.flatnonzero(np.any(L != 0, axis=0)).astype(np.int64)
+    Z = np.full((30, 3), np.nan)
+    _project_kept(np.ascontiguousarray(X.T), L, kept, kept.size, np.empty((3, 30)), Z)
+    assert np.allclose(Z, X @ L.T, rtol=1e-12, atol=1e-12)
+    # nothing kept: the projection is zero, not what the buffers held before
+    _project_kept(np.ascontiguousarray(X.T), L, kept, 0, np.full((3, 30), 7.0), Z)
+    assert np.all(Z == 0.0)
