@@ -29,10 +29,6 @@ from affordlearn.learn._solver import (
     solve_path,
 )
 
-# PCA by subspace iteration needs a random start; PCA itself is deterministic, so
-# the start is fixed rather than taken from `random_state`.
-_PCA_SEED = 0
-
 
 def label_text(label):
     """A class label as the user wrote it (``1``, ``'stir'``), not ``np.int64(1)``."""
@@ -212,7 +208,7 @@ class _BaseLMCA(BaseEstimator):
                 raise ValueError("init contains NaN or infinity")
             return init, False
         if self.init == "pca":
-            direction = pca_components(X, n_components, np.random.RandomState(_PCA_SEED))
+            direction = pca_components(X, n_components)
         else:
             rng = check_random_state(self.random_state)
             direction = rng.standard_normal((n_components, n_features))

@@ -10,7 +10,6 @@ from sklearn.utils.validation import check_is_fitted, check_X_y, validate_data
 
 from affordlearn.learn._lmca import (
     LMCAClassifier,
-    _PCA_SEED,
     check_n_components,
     check_not_constant,
     encode_labels,
@@ -79,7 +78,7 @@ def lmca_path(
         problem = TripletProblem(X_sorted, y_sorted, n_neighbors)
         cold = init_components is None
         if cold:
-            direction = pca_components(X_sorted, n_components, np.random.RandomState(_PCA_SEED))
+            direction = pca_components(X_sorted, n_components)
             start = cold_start(X_sorted, problem, direction, c=c, lam=lams[order[0]])
         else:
             start = np.asarray(init_components, dtype=float)
@@ -283,7 +282,7 @@ class LMCACV(ClassifierMixin, BaseEstimator):
         """F1 on the held-out part for every (c, lam); shape (len(cs), len(lams))."""
         X_sorted, y_sorted = sort_by_class(X_train, y_train)
         problem = TripletProblem(X_sorted, y_sorted, self.n_neighbors)
-        direction = pca_components(X_sorted, n_components, np.random.RandomState(_PCA_SEED))
+        direction = pca_components(X_sorted, n_components)
         scores = np.empty((cs.size, lams.size))
         for c_index, c in enumerate(cs):
             start = cold_start(X_sorted, problem, direction, c=c, lam=lams[lam_order[0]])

@@ -6,6 +6,7 @@ the objective would go up (O'Donoghue and Candes 2015): the push term makes the
 objective non-convex, and the restart keeps the iterates monotone.
 """
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -281,26 +282,55 @@ def _fista(X, targets, weights, class_bounds, row_class, L, c, lam, max_iter, to
     return L, objective, n_iter, step, converged
 
 
-def pca_components(X, n_components, random_state):
+# PCA by subspace iteration needs a random start; PCA itself is deterministic, so
+# the start is fixed rather than taken from an estimator's `random_state`.
+_PCA_SEED = 0
+
+
+@functools.lru_cache(maxsize=8)
+def _pca_random_start(n_features, n_columns):
+    """The fixed random start of :func:`pca_components` (read-only, cached).
+
+    Building a RandomState and drawing from it cost ~0.3 ms, a sixth of the
+    set-up of a fit, for the same matrix every time.
+    """
+    start = np.random.RandomState(_PCA_SEED).standard_normal((n_features, n_columns))
+    start.setflags(write=False)
+    return start
+
+
+def pca_components(X, n_components):
     """Leading principal directions of X (rows, orthonormal), by subspace iteration.
 
     Randomised range finding with a few power iterations (Halko et al. 2011): the
     start only needs the dominant directions roughly, and a full SVD of an
-    N x D matrix costs more than the whole fit.
+    N x D matrix costs more than the whole fit. The directions come from the
+    eigenvectors of the small (rank x rank) Gram matrix of the projected data,
+    with the sign that makes each row's largest entry positive.
     """
     Xc = X - X.mean(axis=0)
     n_samples, n_features = Xc.shape
     rank = min(n_components + 6, n_samples, n_features)
-    basis = Xc @ random_state.standard_normal((n_features, rank))
+    basis, _ = np.linalg.qr(Xc @ _pca_random_start(n_features, rank))
     for _ in range(4):
-        basis, _ = np.linalg.qr(basis)
+        # one QR per pass keeps the basis orthonormal; the span is what matters
         basis, _ = np.linalg.qr(Xc @ (Xc.T @ basis))
-    _, _, vt = np.linalg.svd(basis.T @ Xc, full_matrices=False)
-    components = vt[:n_components]
+    small = basis.T @ Xc  # (rank, D): Xc's rows seen in the basis
+    eigenvalues, vectors = np.linalg.eigh(small @ small.T)
+    order = np.argsort(eigenvalues)[::-1][:n_components]
+    components = vectors[:, order].T @ small
+    norms = np.linalg.norm(components, axis=1)
+    # directions of (numerically) zero variance carry no information: drop them
+    components = components[norms > 1e-8 * max(float(norms.max(initial=0.0)), 1e-300)]
+    components /= np.linalg.norm(components, axis=1, keepdims=True)
     if components.shape[0] < n_components:
-        extra = random_state.standard_normal((n_components - components.shape[0], n_features))
+        # fewer directions with variance than asked for: fill up with fixed random ones
+        extra = np.random.RandomState(_PCA_SEED + 1).standard_normal(
+            (n_components - components.shape[0], n_features)
+        )
         components = np.vstack([components, extra / np.linalg.norm(extra, axis=1, keepdims=True)])
-    return components
+    largest = np.abs(components).argmax(axis=1)
+    return components * np.sign(components[np.arange(components.shape[0]), largest])[:, None]
 
 
 def scale_to_objective(X, problem, direction, *, c, lam):

@@ -145,3 +145,30 @@ def test_projection_over_kept_columns_equals_the_full_product():
     # nothing kept: the projection is zero, not what the buffers held before
     _project_kept(np.ascontiguousarray(X.T), L, kept, 0, np.full((3, 30), 7.0), Z)
     assert np.all(Z == 0.0)
+
+
+def test_pca_start_spans_the_leading_principal_directions():
+    from sklearn.decomposition import PCA
+
+    from affordlearn.learn._solver import pca_components
+
+    rng = np.random.default_rng(5)
+    # a clear spectrum: three strong directions, then noise
+    X = rng.normal(size=(120, 3)) @ (rng.normal(size=(3, 50)) * 4.0) + rng.normal(size=(120, 50))
+    components = pca_components(X, 3)
+    reference = PCA(3).fit(X).components_
+    assert np.allclose(components @ components.T, np.eye(3), atol=1e-10)
+    # the same directions up to sign, in the same order
+    assert np.allclose(np.abs(np.sum(components * reference, axis=1)), 1.0, atol=1e-6)
+    rows = np.arange(3)
+    assert np.all(components[rows, np.abs(components).argmax(axis=1)] > 0)
+
+
+def test_pca_start_of_rank_deficient_data_is_still_orthonormal():
+    from affordlearn.learn._solver import pca_components
+
+    rng = np.random.default_rng(6)
+    X = np.outer(rng.normal(size=30), rng.normal(size=8))  # rank one
+    components = pca_components(X, 3)
+    assert components.shape == (3, 8) and np.all(np.isfinite(components))
+    assert np.allclose(np.linalg.norm(components, axis=1), 1.0)
