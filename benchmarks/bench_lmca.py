@@ -6,6 +6,7 @@ Target: at N = 186 training points, D = 234, d = 3, k = 3, one LMCA fit takes at
     python benchmarks/bench_lmca.py                  # latest outputs/features/*/features.npz
     python benchmarks/bench_lmca.py --generator      # the planted-features generator instead
     python benchmarks/bench_lmca.py --outputs DIR    # the latest DIR/features/*/features.npz
+    python benchmarks/bench_lmca.py --no-band        # skip the per-affordance F1 section
 
 Data: the latest features artifact with one affordance column of its labels.csv (the one whose
 positive share is nearest 15 %), else a generator: 266 samples, 20 informative columns (two
@@ -13,8 +14,11 @@ clusters per class, 15 % positives), 20 redundant linear mixtures of them, 194 n
 Five stratified 70/30 splits (seed 0); a StandardScaler is fitted on each training part.
 
 Per split it times: LMCACV.fit with the grid and iteration budgets of conf/lmca/default.yaml
-(what `train` runs), one cold LMCA fit at the chosen (c, lam) (what the refit runs), NCA(n_components=3) and LMNN(n_components=3, k=3). Every method is scored the
-same way: 3-NN (scikit-learn) in its projected space. metric-learn 0.7.0 is broken on
+(what `train` runs), one cold LMCA fit at the chosen (c, lam) (what the refit runs),
+NCA(n_components=3) and LMNN(n_components=3, k=3). Every method is scored the same way: 3-NN
+(scikit-learn) in its projected space. With a features artifact, the F1 comparison is then
+repeated on every affordance with 10-20 % positives (LMCACV, NCA, LMNN; 5 splits each), so the
+verdict on "about 15 % positives" can be read per affordance and on average. metric-learn 0.7.0 is broken on
 scikit-learn >= 1.8, so LMNN runs in a throwaway venv (/tmp/bench-metric-learn-venv, created if
 absent: metric-learn 0.7.0, scikit-learn 1.7.2) in a subprocess, exchanging .npy files.
 """
@@ -40,6 +44,9 @@ VENV = Path("/tmp/bench-metric-learn-venv")
 VENV_PACKAGES = ["metric-learn==0.7.0", "scikit-learn==1.7.2", "numpy"]
 N_SPLITS = 5
 TARGET_SECONDS = 0.020
+# "about 15 % positives": every affordance in this band is compared as well, so
+# that the F1 verdict does not rest on one column of labels and 5 splits.
+BAND = (0.10, 0.20)
 
 LMNN_SCRIPT = r"""
 import json, sys, time, warnings
@@ -67,23 +74,39 @@ report = {"seconds": times, "cpu": cpu_times, "sklearn": sklearn.__version__}
 """
 
 
-def load_data(use_generator: bool, outputs: Path = REPO / "outputs"):
-    """(X, y, description): a features artifact with one affordance, or the generator."""
+def latest_features(outputs: Path):
+    """(X, labels, path) of the latest features artifact with labels under `outputs`, or None."""
     candidates = sorted(
         (p for p in (outputs / "features").glob("*/features.npz")
          if (p.parent / "labels.csv").is_file()),
         key=lambda p: p.stat().st_mtime,
     )
-    if candidates and not use_generator:
-        import pandas as pd
+    if not candidates:
+        return None
+    import pandas as pd
 
-        path = candidates[-1]
-        with np.load(path, allow_pickle=False) as data:
-            X, captures = data["X"], data["captures"]
-        labels = pd.read_csv(path.parent / "labels.csv").set_index("capture").loc[captures]
-        affordances = [c for c in labels.columns if c not in ("object", "category", "material")]
-        shares = labels[affordances].mean()
-        usable = shares[(labels[affordances].sum() >= 12) & (shares < 0.5)]
+    path = candidates[-1]
+    with np.load(path, allow_pickle=False) as data:
+        X, captures = data["X"], data["captures"]
+    labels = pd.read_csv(path.parent / "labels.csv").set_index("capture").loc[captures]
+    affordances = [c for c in labels.columns if c not in ("object", "category", "material")]
+    return X, labels[affordances], path
+
+
+def band_affordances(labels, low=BAND[0], high=BAND[1]):
+    """Affordances whose positive share lies in [low, high] (the issue's 'about 15 %')."""
+    shares = labels.mean()
+    return [name for name in labels.columns
+            if low <= shares[name] <= high and labels[name].sum() >= 12]
+
+
+def load_data(use_generator: bool, outputs: Path = REPO / "outputs"):
+    """(X, y, description): a features artifact with one affordance, or the generator."""
+    found = None if use_generator else latest_features(outputs)
+    if found is not None:
+        X, labels, path = found
+        shares = labels.mean()
+        usable = shares[(labels.sum() >= 12) & (shares < 0.5)]
         if len(usable):
             name = (usable - 0.15).abs().idxmin()
             y = labels[name].to_numpy().astype(int)
@@ -184,6 +207,9 @@ def main() -> None:
     parser.add_argument("--generator", action="store_true", help="ignore features artifacts")
     parser.add_argument("--outputs", type=Path, default=REPO / "outputs",
                         help="outputs root holding the features artifact (default: ./outputs)")
+    parser.add_argument("--no-band", action="store_true",
+                        help=f"skip the F1 comparison over every affordance with "
+                             f"{BAND[0]:.0%}-{BAND[1]:.0%} positives")
     args = parser.parse_args()
 
     from sklearn.neighbors import NeighborhoodComponentsAnalysis
@@ -277,6 +303,54 @@ def main() -> None:
     beaten = [name for name in peers if np.median(rows[name]["f1"]) > lmca_f1]
     print(f"target F1 >= peers ({', '.join(peers)}): "
           f"{'met' if not beaten else 'NOT met, below ' + ', '.join(beaten)}")
+    found = None if (args.generator or args.no_band) else latest_features(args.outputs)
+    if found is not None:
+        compare_band(*found[:2], train_grid)
+
+
+def compare_band(X, labels, train_grid):
+    """Test F1 of LMCACV (train's grid), NCA and LMNN on every affordance in BAND."""
+    from sklearn.neighbors import NeighborhoodComponentsAnalysis
+    from threadpoolctl import threadpool_limits
+
+    from affordlearn.learn import LMCACV
+
+    names = band_affordances(labels)
+    print()
+    print(f"F1 on every affordance with {BAND[0]:.0%}-{BAND[1]:.0%} positives "
+          f"({N_SPLITS} splits each, mean test F1; LMCA = LMCACV with train's grid):")
+    print(f"{'affordance':<16} {'positives':>9} {'LMCA':>6} {'NCA':>6} {'LMNN':>6}  verdict")
+    means = {"LMCA": [], "NCA": [], "LMNN": []}
+    for name in names:
+        y = labels[name].to_numpy().astype(int)
+        data = list(splits(X, y))
+        f1 = {"LMCA": [], "NCA": [], "LMNN": []}
+        with threadpool_limits(1):
+            for X_train, y_train, X_test, y_test in data:
+                L = LMCACV(random_state=0, **train_grid).fit(X_train, y_train).components_
+                f1["LMCA"].append(knn_f1(X_train @ L.T, y_train, X_test @ L.T, y_test))
+                nca = NeighborhoodComponentsAnalysis(n_components=3, random_state=0)
+                nca.fit(X_train, y_train)
+                f1["NCA"].append(
+                    knn_f1(nca.transform(X_train), y_train, nca.transform(X_test), y_test))
+        with tempfile.TemporaryDirectory(prefix="bench-lmca-") as folder:
+            lmnn, reason = run_lmnn(data, Path(folder))
+        if lmnn is None:
+            print(f"LMNN: not run: {reason}")
+            return
+        for (Z_train, Z_test), (_, y_train, _, y_test) in zip(lmnn[2], data):
+            f1["LMNN"].append(knn_f1(Z_train, y_train, Z_test, y_test))
+        row = {method: float(np.mean(values)) for method, values in f1.items()}
+        for method, value in row.items():
+            means[method].append(value)
+        below = [peer for peer in ("NCA", "LMNN") if row[peer] > row["LMCA"]]
+        print(f"{name:<16} {y.sum():>4}/{y.size:<4} {row['LMCA']:>6.3f} {row['NCA']:>6.3f} "
+              f"{row['LMNN']:>6.3f}  {'>= both' if not below else 'below ' + ', '.join(below)}")
+    if names:
+        overall = {method: float(np.mean(values)) for method, values in means.items()}
+        below = [peer for peer in ("NCA", "LMNN") if overall[peer] > overall["LMCA"]]
+        print(f"{'mean':<16} {'':>9} {overall['LMCA']:>6.3f} {overall['NCA']:>6.3f} "
+              f"{overall['LMNN']:>6.3f}  {'>= both' if not below else 'below ' + ', '.join(below)}")
 
 
 if __name__ == "__main__":
