@@ -51,7 +51,7 @@ def dataset(seed: int = 0):
 
 def make_features_artifact(outputs: Path, with_cnn: bool = True, seed: int = 0) -> artifacts.Artifact:
     X, E, captures, labels = dataset(seed)
-    columns = [f"volume[0]"] + [f"shape_primitive[{i}]" for i in range(3)] + [f"hog[{i}]" for i in range(D - 4)]
+    columns = ["volume[0]"] + [f"shape_primitive[{i}]" for i in range(3)] + [f"hog[{i}]" for i in range(D - 4)]
 
     def build(out: artifacts.Staging) -> None:
         np.savez(out.dir / "features.npz", X=X, captures=captures.astype(str), columns=np.array(columns))
