@@ -47,6 +47,8 @@ TARGET_SECONDS = 0.020
 # "about 15 % positives": every affordance in this band is compared as well, so
 # that the F1 verdict does not rest on one column of labels and 5 splits.
 BAND = (0.10, 0.20)
+# An affordance needs this many positives for 5 stratified splits to hold a few in each test part.
+MIN_POSITIVES = 12
 
 LMNN_SCRIPT = r"""
 import json, sys, time, warnings
@@ -97,16 +99,15 @@ def band_affordances(labels, low=BAND[0], high=BAND[1]):
     """Affordances whose positive share lies in [low, high] (the issue's 'about 15 %')."""
     shares = labels.mean()
     return [name for name in labels.columns
-            if low <= shares[name] <= high and labels[name].sum() >= 12]
+            if low <= shares[name] <= high and labels[name].sum() >= MIN_POSITIVES]
 
 
-def load_data(use_generator: bool, outputs: Path = REPO / "outputs"):
-    """(X, y, description): a features artifact with one affordance, or the generator."""
-    found = None if use_generator else latest_features(outputs)
+def load_data(found):
+    """(X, y, description): one affordance of `found` (see latest_features), else the generator."""
     if found is not None:
         X, labels, path = found
         shares = labels.mean()
-        usable = shares[(labels.sum() >= 12) & (shares < 0.5)]
+        usable = shares[(labels.sum() >= MIN_POSITIVES) & (shares < 0.5)]
         if len(usable):
             name = (usable - 0.15).abs().idxmin()
             y = labels[name].to_numpy().astype(int)
@@ -217,7 +218,8 @@ def main() -> None:
 
     from affordlearn.learn import LMCACV, LMCAClassifier
 
-    X, y, description = load_data(args.generator, args.outputs)
+    found = None if args.generator else latest_features(args.outputs)
+    X, y, description = load_data(found)
     train_grid = lmca_train_config()
     print(f"LMCACV grid (conf/lmca/default.yaml): cs={train_grid['cs']} lams={train_grid['lams']} "
           f"max_iter={train_grid['max_iter']} cv_max_iter={train_grid['cv_max_iter']}")
@@ -303,8 +305,7 @@ def main() -> None:
     beaten = [name for name in peers if np.median(rows[name]["f1"]) > lmca_f1]
     print(f"target F1 >= peers ({', '.join(peers)}): "
           f"{'met' if not beaten else 'NOT met, below ' + ', '.join(beaten)}")
-    found = None if (args.generator or args.no_band) else latest_features(args.outputs)
-    if found is not None:
+    if found is not None and not args.no_band:
         compare_band(*found[:2], train_grid)
 
 

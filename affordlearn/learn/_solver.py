@@ -221,7 +221,8 @@ def _fista_iteration(L, L_prev, Z, Z_prev, beta, step, lam, X, XT, Y, ZY, gz, gr
             _project_kept(XT, L_new, kept, n_kept, ZT, Z_new)
         else:
             np.dot(X, L_new.T, Z_new)
-        f_new = _objective_kernel(Z_new, targets, weights, class_bounds, row_class, c, False, ZT)
+        # value only: gz (already turned into gradY) is not touched
+        f_new = _objective_kernel(Z_new, targets, weights, class_bounds, row_class, c, False, gz)
         # sufficient decrease: f below its quadratic upper model at Y
         if f_new <= f_Y + linear + quadratic / (2.0 * step) + 1e-12 * abs(f_Y):
             break
@@ -246,7 +247,7 @@ def _fista(X, targets, weights, class_bounds, row_class, L, c, lam, max_iter, to
     Z = np.empty((n, d))
     Z_new = np.empty((n, d))
     np.dot(X, L.T, out=Z)
-    objective = fY = np.inf  # set at the first iteration, which has no momentum
+    objective = np.inf  # set at the first iteration, which has no momentum
     L_prev = L.copy()
     Z_prev = Z.copy()
     L_new = np.empty_like(L)
