@@ -7,6 +7,9 @@ Target: at N = 186 training points, D = 234, d = 3, k = 3, one LMCA fit takes at
     python benchmarks/bench_lmca.py --generator      # the planted-features generator instead
     python benchmarks/bench_lmca.py --outputs DIR    # the latest DIR/features/*/features.npz
     python benchmarks/bench_lmca.py --no-band        # skip the per-affordance F1 section
+    python benchmarks/bench_lmca.py --no-diagnose    # skip the sweep and objective comparison
+    python benchmarks/bench_lmca.py --paper-splits 0 # skip the 25-split repeat of the F1 comparison
+    python benchmarks/bench_lmca.py --band-splits 25 # the band section over 25 splits (~6 min)
 
 Data: the latest features artifact with one affordance column of its labels.csv (the one whose
 positive share is nearest 15 %), else a generator: 266 samples, 20 informative columns (two
@@ -18,9 +21,20 @@ Per split it times: LMCACV.fit with the grid and iteration budgets of conf/lmca/
 NCA(n_components=3) and LMNN(n_components=3, k=3). Every method is scored the same way: 3-NN
 (scikit-learn) in its projected space. With a features artifact, the F1 comparison is then
 repeated on every affordance with 10-20 % positives (LMCACV, NCA, LMNN; 5 splits each), so the
-verdict on "about 15 % positives" can be read per affordance and on average. metric-learn 0.7.0 is broken on
-scikit-learn >= 1.8, so LMNN runs in a throwaway venv (/tmp/bench-metric-learn-venv, created if
-absent: metric-learn 0.7.0, scikit-learn 1.7.2) in a subprocess, exchanging .npy files.
+verdict on "about 15 % positives" can be read per affordance and on average.
+
+The F1 comparison of the main table is then repeated over the paper's 25 splits (the first 5 are
+the table's), with the paired difference per split and its standard error: over 5 splits with
+~12 test positives each, F1 moves by about 0.1 from split to split.
+
+The gap diagnosis (skip with --no-diagnose) says whether an F1 gap to LMNN is the objective's or
+the solver's: the test F1 of one fit at every (c, lam) of a 7 x 6 grid around train's, and per
+split the objective E of LMCA-R's solution against E at LMNN's map (at its best scale) and at a
+fit started from that map.
+
+metric-learn 0.7.0 is broken on scikit-learn >= 1.8, so LMNN runs in a throwaway venv
+(/tmp/bench-metric-learn-venv, created if absent: metric-learn 0.7.0, scikit-learn 1.7.2) in a
+subprocess, exchanging .npy files.
 """
 
 from __future__ import annotations
@@ -43,10 +57,15 @@ REPO = Path(__file__).resolve().parents[1]
 VENV = Path("/tmp/bench-metric-learn-venv")
 VENV_PACKAGES = ["metric-learn==0.7.0", "scikit-learn==1.7.2", "numpy"]
 N_SPLITS = 5
+# The paper's protocol (SPEC section 5): the F1 comparison is repeated over this many splits.
+PAPER_SPLITS = 25
 TARGET_SECONDS = 0.020
 # "about 15 % positives": every affordance in this band is compared as well, so
 # that the F1 verdict does not rest on one column of labels and 5 splits.
 BAND = (0.10, 0.20)
+# The wide grid of the gap diagnosis (train's grid is 2 x 4 inside it).
+SWEEP_CS = (0.1, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0)
+SWEEP_LAMS = (1.0, 3.0, 10.0, 30.0, 100.0, 300.0)
 # An affordance needs this many positives for 5 stratified splits to hold a few in each test part.
 MIN_POSITIVES = 12
 
@@ -71,6 +90,7 @@ for split in range(int(sys.argv[2])):
     cpu_times.append(time.process_time() - cpu)
     np.save(folder / f"Z_train_{split}.npy", lmnn.transform(X_train))
     np.save(folder / f"Z_test_{split}.npy", lmnn.transform(X_test))
+    np.save(folder / f"L_{split}.npy", lmnn.components_)
 report = {"seconds": times, "cpu": cpu_times, "sklearn": sklearn.__version__}
 (folder / "lmnn.json").write_text(json.dumps(report))
 """
@@ -130,11 +150,16 @@ def lmca_train_config() -> dict:
             "max_iter": int(conf.max_iter), "cv_max_iter": int(conf.cv_max_iter), "tol": float(conf.tol)}
 
 
-def splits(X, y):
+def splits(X, y, n_splits=N_SPLITS):
+    """Stratified 70/30 splits (seed 0), standardised on the training part.
+
+    StratifiedShuffleSplit draws the splits in turn from one seeded generator, so
+    the first `N_SPLITS` of a longer run are the splits of the main table.
+    """
     from sklearn.model_selection import StratifiedShuffleSplit
     from sklearn.preprocessing import StandardScaler
 
-    splitter = StratifiedShuffleSplit(n_splits=N_SPLITS, test_size=0.3, random_state=0)
+    splitter = StratifiedShuffleSplit(n_splits=n_splits, test_size=0.3, random_state=0)
     for train, test in splitter.split(X, y):
         scaler = StandardScaler().fit(X[train])
         yield scaler.transform(X[train]), y[train], scaler.transform(X[test]), y[test]
@@ -179,7 +204,7 @@ def ensure_venv() -> tuple[Path | None, str]:
 
 
 def run_lmnn(data, folder: Path):
-    """LMNN fit times and projections per split, or (None, reason)."""
+    """(seconds, cpu seconds, [(Z_train, Z_test)], [L]) of LMNN per split, or (None, reason)."""
     python, reason = ensure_venv()
     if python is None:
         return None, reason
@@ -200,7 +225,8 @@ def run_lmnn(data, folder: Path):
         (np.load(folder / f"Z_train_{s}.npy"), np.load(folder / f"Z_test_{s}.npy"))
         for s in range(len(data))
     ]
-    return (report["seconds"], report["cpu"], projections), ""
+    components = [np.load(folder / f"L_{s}.npy") for s in range(len(data))]
+    return (report["seconds"], report["cpu"], projections, components), ""
 
 
 def main() -> None:
@@ -211,6 +237,13 @@ def main() -> None:
     parser.add_argument("--no-band", action="store_true",
                         help=f"skip the F1 comparison over every affordance with "
                              f"{BAND[0]:.0%}-{BAND[1]:.0%} positives")
+    parser.add_argument("--paper-splits", type=int, default=PAPER_SPLITS,
+                        help=f"repeat the F1 comparison over this many splits, paired "
+                             f"(default {PAPER_SPLITS}, the paper's protocol; <= {N_SPLITS} skips)")
+    parser.add_argument("--band-splits", type=int, default=N_SPLITS,
+                        help=f"splits per affordance of the band section (default {N_SPLITS})")
+    parser.add_argument("--no-diagnose", action="store_true",
+                        help="skip the fixed-(c, lam) sweep and the objective comparison with LMNN")
     args = parser.parse_args()
 
     from sklearn.neighbors import NeighborhoodComponentsAnalysis
@@ -263,7 +296,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory(prefix="bench-lmca-") as folder:
         lmnn, reason = run_lmnn(data, Path(folder))
     if lmnn is not None:
-        seconds, cpu_seconds, projections = lmnn
+        seconds, cpu_seconds, projections, lmnn_components = lmnn
         rows["LMNN"]["wall"] = seconds
         rows["LMNN"]["cpu"] = cpu_seconds
         for (Z_train, Z_test), (_, y_train, _, y_test) in zip(projections, data):
@@ -305,42 +338,121 @@ def main() -> None:
     beaten = [name for name in peers if np.median(rows[name]["f1"]) > lmca_f1]
     print(f"target F1 >= peers ({', '.join(peers)}): "
           f"{'met' if not beaten else 'NOT met, below ' + ', '.join(beaten)}")
+    if lmnn is not None and not args.no_diagnose:
+        diagnose_gap(data, lmnn_components, np.mean(rows["LMNN"]["f1"]), train_grid, chosen)
+    if args.paper_splits > N_SPLITS:
+        compare_paper_splits(X, y, train_grid, args.paper_splits)
     if found is not None and not args.no_band:
-        compare_band(*found[:2], train_grid)
+        compare_band(*found[:2], train_grid, args.band_splits)
 
 
-def compare_band(X, labels, train_grid):
-    """Test F1 of LMCACV (train's grid), NCA and LMNN on every affordance in BAND."""
+def lmca_objective(X_train, y_train, components, c, lam):
+    """E(L) of SPEC section 5 (pull + c push + lam group penalty) on a training part."""
+    from affordlearn.learn._lmca import sort_by_class
+    from affordlearn.learn._objective import TripletProblem, penalty
+
+    X_sorted, y_sorted = sort_by_class(X_train, y_train)
+    problem = TripletProblem(X_sorted, y_sorted, 3)
+    return problem.value(X_sorted @ components.T, c) + lam * penalty(components)
+
+
+def diagnose_gap(data, lmnn_components, lmnn_f1, train_grid, chosen):
+    """Is an F1 gap to LMNN the objective's or the optimiser's?
+
+    First the test F1 of one fit at every fixed (c, lam) of a wide grid: if no pair
+    reaches LMNN, no choice of grid or selection rule can. Then, per split at the
+    CV-chosen pair, the objective E of LMCA-R's solution against E at LMNN's map
+    (at its best scale: E is not scale-invariant, LMNN's map is), and the test F1
+    of LMCA-R started from that scaled map. If LMNN's map has the higher E and a
+    fit started from it ends where LMCA-R's own fits end, the solver is not stuck
+    in a worse minimum: LMNN optimises a different objective, and that one scores
+    better here.
+    """
+    from threadpoolctl import threadpool_limits
+
+    from affordlearn.learn import LMCAClassifier
+
+    budget = {"max_iter": train_grid["max_iter"], "tol": train_grid["tol"]}
+    print()
+    print(f"fixed (c, lam): mean test F1 of one fit over the {len(data)} splits "
+          f"(LMNN {lmnn_f1:.3f}); fraction of columns kept in brackets")
+    print(f"{'c / lam':>8} " + " ".join(f"{lam:>12g}" for lam in SWEEP_LAMS))
+    best = (-1.0, None)
+    with threadpool_limits(1):
+        for c in SWEEP_CS:
+            cells = []
+            for lam in SWEEP_LAMS:
+                f1, kept = [], []
+                for X_train, y_train, X_test, y_test in data:
+                    L = LMCAClassifier(c=c, lam=lam, **budget).fit(X_train, y_train).components_
+                    f1.append(knn_f1(X_train @ L.T, y_train, X_test @ L.T, y_test))
+                    kept.append(float(np.mean(np.abs(L).sum(axis=0) > 0)))
+                cells.append(f"{np.mean(f1):.3f} ({np.mean(kept):.2f})")
+                best = max(best, (float(np.mean(f1)), (c, lam)))
+            print(f"{c:>8g} " + " ".join(f"{cell:>12}" for cell in cells))
+        print(f"best fixed pair (c={best[1][0]:g}, lam={best[1][1]:g}): F1 {best[0]:.3f}, "
+              f"{'above' if best[0] >= lmnn_f1 else 'below'} LMNN's {lmnn_f1:.3f}")
+        print()
+        print("objective E at the CV-chosen (c, lam): LMCA-R's solution, LMNN's map at its best "
+              "scale, and LMCA-R started from that map (test F1 in brackets)")
+        scales = np.logspace(-1.0, 1.0, 41)
+        for split, ((X_train, y_train, X_test, y_test), L_lmnn, (c, lam, _)) in enumerate(
+                zip(data, lmnn_components, chosen)):
+            own = LMCAClassifier(c=c, lam=lam, **budget).fit(X_train, y_train).components_
+            values = [lmca_objective(X_train, y_train, s * L_lmnn, c, lam) for s in scales]
+            scale = scales[int(np.argmin(values))]
+            warm = LMCAClassifier(c=c, lam=lam, init=scale * L_lmnn, **budget)
+            warm = warm.fit(X_train, y_train).components_
+            energy = {"own": lmca_objective(X_train, y_train, own, c, lam), "lmnn": min(values),
+                      "warm": lmca_objective(X_train, y_train, warm, c, lam)}
+            f1 = {name: knn_f1(X_train @ L.T, y_train, X_test @ L.T, y_test)
+                  for name, L in (("own", own), ("lmnn", L_lmnn), ("warm", warm))}
+            print(f"split {split} (c={c:g}, lam={lam:g}): LMCA-R {energy['own']:8.1f} "
+                  f"({f1['own']:.3f})  LMNN x{scale:.2f} {energy['lmnn']:8.1f} ({f1['lmnn']:.3f})  "
+                  f"LMCA-R from LMNN {energy['warm']:8.1f} ({f1['warm']:.3f})")
+
+
+def peer_f1(data, train_grid):
+    """Test F1 per split of LMCACV (train's grid), NCA and LMNN.
+
+    Returns ({method: [F1 per split]}, "") or (None, reason) when LMNN cannot run.
+    """
     from sklearn.neighbors import NeighborhoodComponentsAnalysis
     from threadpoolctl import threadpool_limits
 
     from affordlearn.learn import LMCACV
 
+    f1 = {"LMCA": [], "NCA": [], "LMNN": []}
+    with threadpool_limits(1):
+        for X_train, y_train, X_test, y_test in data:
+            L = LMCACV(random_state=0, **train_grid).fit(X_train, y_train).components_
+            f1["LMCA"].append(knn_f1(X_train @ L.T, y_train, X_test @ L.T, y_test))
+            nca = NeighborhoodComponentsAnalysis(n_components=3, random_state=0)
+            nca.fit(X_train, y_train)
+            f1["NCA"].append(knn_f1(nca.transform(X_train), y_train, nca.transform(X_test), y_test))
+    with tempfile.TemporaryDirectory(prefix="bench-lmca-") as folder:
+        lmnn, reason = run_lmnn(data, Path(folder))
+    if lmnn is None:
+        return None, reason
+    for (Z_train, Z_test), (_, y_train, _, y_test) in zip(lmnn[2], data):
+        f1["LMNN"].append(knn_f1(Z_train, y_train, Z_test, y_test))
+    return f1, ""
+
+
+def compare_band(X, labels, train_grid, n_splits):
+    """Mean test F1 of LMCACV (train's grid), NCA and LMNN on every affordance in BAND."""
     names = band_affordances(labels)
     print()
     print(f"F1 on every affordance with {BAND[0]:.0%}-{BAND[1]:.0%} positives "
-          f"({N_SPLITS} splits each, mean test F1; LMCA = LMCACV with train's grid):")
+          f"({n_splits} splits each, mean test F1; LMCA = LMCACV with train's grid):")
     print(f"{'affordance':<16} {'positives':>9} {'LMCA':>6} {'NCA':>6} {'LMNN':>6}  verdict")
     means = {"LMCA": [], "NCA": [], "LMNN": []}
     for name in names:
         y = labels[name].to_numpy().astype(int)
-        data = list(splits(X, y))
-        f1 = {"LMCA": [], "NCA": [], "LMNN": []}
-        with threadpool_limits(1):
-            for X_train, y_train, X_test, y_test in data:
-                L = LMCACV(random_state=0, **train_grid).fit(X_train, y_train).components_
-                f1["LMCA"].append(knn_f1(X_train @ L.T, y_train, X_test @ L.T, y_test))
-                nca = NeighborhoodComponentsAnalysis(n_components=3, random_state=0)
-                nca.fit(X_train, y_train)
-                f1["NCA"].append(
-                    knn_f1(nca.transform(X_train), y_train, nca.transform(X_test), y_test))
-        with tempfile.TemporaryDirectory(prefix="bench-lmca-") as folder:
-            lmnn, reason = run_lmnn(data, Path(folder))
-        if lmnn is None:
+        f1, reason = peer_f1(list(splits(X, y, n_splits)), train_grid)
+        if f1 is None:
             print(f"LMNN: not run: {reason}")
             return
-        for (Z_train, Z_test), (_, y_train, _, y_test) in zip(lmnn[2], data):
-            f1["LMNN"].append(knn_f1(Z_train, y_train, Z_test, y_test))
         row = {method: float(np.mean(values)) for method, values in f1.items()}
         for method, value in row.items():
             means[method].append(value)
@@ -352,6 +464,30 @@ def compare_band(X, labels, train_grid):
         below = [peer for peer in ("NCA", "LMNN") if overall[peer] > overall["LMCA"]]
         print(f"{'mean':<16} {'':>9} {overall['LMCA']:>6.3f} {overall['NCA']:>6.3f} "
               f"{overall['LMNN']:>6.3f}  {'>= both' if not below else 'below ' + ', '.join(below)}")
+
+
+def compare_paper_splits(X, y, train_grid, n_splits):
+    """The F1 comparison of the main table over the paper's number of splits, paired.
+
+    Test F1 over 5 splits of ~12 test positives moves by about 0.1 from split to
+    split, so a gap of a few hundredths between methods is within the noise. Over
+    more splits (the first 5 are the main table's), the paired difference per
+    split and its standard error say whether a gap is the method's.
+    """
+    f1, reason = peer_f1(list(splits(X, y, n_splits)), train_grid)
+    print()
+    if f1 is None:
+        print(f"{n_splits}-split comparison: LMNN not run: {reason}")
+        return
+    print(f"the same F1 comparison over {n_splits} splits (the first {N_SPLITS} are the table's): "
+          + ", ".join(f"{method} {np.mean(values):.3f}" for method, values in f1.items()))
+    for peer in ("NCA", "LMNN"):
+        diff = np.asarray(f1["LMCA"]) - np.asarray(f1[peer])
+        error = diff.std(ddof=1) / np.sqrt(diff.size)
+        verdict = ">=" if diff.mean() >= 0 else "below"
+        higher, tied = int((diff > 0).sum()), int((diff == 0).sum())
+        print(f"  LMCA - {peer}: {diff.mean():+.3f} +- {error:.3f} (paired mean +- standard error; "
+              f"LMCA {verdict} {peer}; higher on {higher} of {diff.size} splits, tied on {tied})")
 
 
 if __name__ == "__main__":
