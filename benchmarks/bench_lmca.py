@@ -346,14 +346,14 @@ def main() -> None:
         compare_band(*found[:2], train_grid, args.band_splits)
 
 
-def lmca_objective(X_train, y_train, components, c, lam):
-    """E(L) of SPEC section 5 (pull + c push + lam group penalty) on a training part."""
+def lmca_objective(X_train, y_train, n_neighbors=3):
+    """E(L, c, lam) of SPEC section 5 (pull + c push + lam group penalty) on a training part."""
     from affordlearn.learn._lmca import sort_by_class
     from affordlearn.learn._objective import TripletProblem, penalty
 
     X_sorted, y_sorted = sort_by_class(X_train, y_train)
-    problem = TripletProblem(X_sorted, y_sorted, 3)
-    return problem.value(X_sorted @ components.T, c) + lam * penalty(components)
+    problem = TripletProblem(X_sorted, y_sorted, n_neighbors)
+    return lambda L, c, lam: problem.value(X_sorted @ L.T, c) + lam * penalty(L)
 
 
 def diagnose_gap(data, lmnn_components, lmnn_f1, train_grid, chosen):
@@ -362,7 +362,7 @@ def diagnose_gap(data, lmnn_components, lmnn_f1, train_grid, chosen):
     First the test F1 of one fit at every fixed (c, lam) of a wide grid: if no pair
     reaches LMNN, no choice of grid or selection rule can. Then, per split at the
     CV-chosen pair, the objective E of LMCA-R's solution against E at LMNN's map
-    (at its best scale: E is not scale-invariant, LMNN's map is), and the test F1
+    (at its best scale: E depends on the scale, LMNN's 3-NN predictions do not), and the test F1
     of LMCA-R started from that scaled map. If LMNN's map has the higher E and a
     fit started from it ends where LMCA-R's own fits end, the solver is not stuck
     in a worse minimum: LMNN optimises a different objective, and that one scores
@@ -398,13 +398,14 @@ def diagnose_gap(data, lmnn_components, lmnn_f1, train_grid, chosen):
         scales = np.logspace(-1.0, 1.0, 41)
         for split, ((X_train, y_train, X_test, y_test), L_lmnn, (c, lam, _)) in enumerate(
                 zip(data, lmnn_components, chosen)):
+            objective = lmca_objective(X_train, y_train)
             own = LMCAClassifier(c=c, lam=lam, **budget).fit(X_train, y_train).components_
-            values = [lmca_objective(X_train, y_train, s * L_lmnn, c, lam) for s in scales]
+            values = [objective(s * L_lmnn, c, lam) for s in scales]
             scale = scales[int(np.argmin(values))]
             warm = LMCAClassifier(c=c, lam=lam, init=scale * L_lmnn, **budget)
             warm = warm.fit(X_train, y_train).components_
-            energy = {"own": lmca_objective(X_train, y_train, own, c, lam), "lmnn": min(values),
-                      "warm": lmca_objective(X_train, y_train, warm, c, lam)}
+            energy = {"own": objective(own, c, lam), "lmnn": min(values),
+                      "warm": objective(warm, c, lam)}
             f1 = {name: knn_f1(X_train @ L.T, y_train, X_test @ L.T, y_test)
                   for name, L in (("own", own), ("lmnn", L_lmnn), ("warm", warm))}
             print(f"split {split} (c={c:g}, lam={lam:g}): LMCA-R {energy['own']:8.1f} "
