@@ -340,20 +340,26 @@ def main() -> None:
           f"{'met' if not beaten else 'NOT met, below ' + ', '.join(beaten)}")
     if lmnn is not None and not args.no_diagnose:
         diagnose_gap(data, lmnn_components, np.mean(rows["LMNN"]["f1"]), train_grid, chosen)
-    if args.paper_splits > N_SPLITS:
-        compare_paper_splits(X, y, train_grid, args.paper_splits)
+    if args.paper_splits > N_SPLITS and lmnn is not None:
+        # LMCACV is what peer_f1 calls LMCA
+        table_f1 = {"LMCA": rows["LMCACV"]["f1"], "NCA": rows["NCA"]["f1"],
+                    "LMNN": rows["LMNN"]["f1"]}
+        compare_paper_splits(X, y, train_grid, args.paper_splits, table_f1)
     if found is not None and not args.no_band:
         compare_band(*found[:2], train_grid, args.band_splits)
 
 
-def lmca_objective(X_train, y_train, n_neighbors=3):
-    """E(L, c, lam) of SPEC section 5 (pull + c push + lam group penalty) on a training part."""
-    from affordlearn.learn._lmca import sort_by_class
-    from affordlearn.learn._objective import TripletProblem, penalty
+def objective_on(X_train, y_train, n_neighbors=3):
+    """E(L, c, lam) on a training part: :func:`affordlearn.learn.lmca_objective` with the
+    target neighbours found once (its ``problem``), not again for every map scored."""
+    from affordlearn.learn import lmca_objective
+    from affordlearn.learn._objective import TripletProblem
 
-    X_sorted, y_sorted = sort_by_class(X_train, y_train)
+    order = np.argsort(y_train, kind="stable")
+    X_sorted, y_sorted = X_train[order], y_train[order]
     problem = TripletProblem(X_sorted, y_sorted, n_neighbors)
-    return lambda L, c, lam: problem.value(X_sorted @ L.T, c) + lam * penalty(L)
+    return lambda L, c, lam: lmca_objective(X_sorted, y_sorted, L, c=c, lam=lam,
+                                            n_neighbors=n_neighbors, problem=problem)[0]
 
 
 def diagnose_gap(data, lmnn_components, lmnn_f1, train_grid, chosen):
@@ -384,9 +390,10 @@ def diagnose_gap(data, lmnn_components, lmnn_f1, train_grid, chosen):
             for lam in SWEEP_LAMS:
                 f1, kept = [], []
                 for X_train, y_train, X_test, y_test in data:
-                    L = LMCAClassifier(c=c, lam=lam, **budget).fit(X_train, y_train).components_
+                    lmca = LMCAClassifier(c=c, lam=lam, **budget).fit(X_train, y_train)
+                    L = lmca.components_
                     f1.append(knn_f1(X_train @ L.T, y_train, X_test @ L.T, y_test))
-                    kept.append(float(np.mean(np.abs(L).sum(axis=0) > 0)))
+                    kept.append(lmca.selected_features_.size / L.shape[1])
                 cells.append(f"{np.mean(f1):.3f} ({np.mean(kept):.2f})")
                 best = max(best, (float(np.mean(f1)), (c, lam)))
             print(f"{c:>8g} " + " ".join(f"{cell:>12}" for cell in cells))
@@ -398,7 +405,7 @@ def diagnose_gap(data, lmnn_components, lmnn_f1, train_grid, chosen):
         scales = np.logspace(-1.0, 1.0, 41)
         for split, ((X_train, y_train, X_test, y_test), L_lmnn, (c, lam, _)) in enumerate(
                 zip(data, lmnn_components, chosen)):
-            objective = lmca_objective(X_train, y_train)
+            objective = objective_on(X_train, y_train)
             own = LMCAClassifier(c=c, lam=lam, **budget).fit(X_train, y_train).components_
             values = [objective(s * L_lmnn, c, lam) for s in scales]
             scale = scales[int(np.argmin(values))]
@@ -467,19 +474,21 @@ def compare_band(X, labels, train_grid, n_splits):
               f"{overall['LMNN']:>6.3f}  {'>= both' if not below else 'below ' + ', '.join(below)}")
 
 
-def compare_paper_splits(X, y, train_grid, n_splits):
+def compare_paper_splits(X, y, train_grid, n_splits, table_f1):
     """The F1 comparison of the main table over the paper's number of splits, paired.
 
     Test F1 over 5 splits of ~12 test positives moves by about 0.1 from split to
     split, so a gap of a few hundredths between methods is within the noise. Over
-    more splits (the first 5 are the main table's), the paired difference per
-    split and its standard error say whether a gap is the method's.
+    more splits, the paired difference per split and its standard error say whether
+    a gap is the method's. The first `N_SPLITS` splits are the main table's, so
+    their F1 (`table_f1`: LMCA = LMCACV, NCA, LMNN) is taken from it, not refitted.
     """
-    f1, reason = peer_f1(list(splits(X, y, n_splits)), train_grid)
+    rest, reason = peer_f1(list(splits(X, y, n_splits))[N_SPLITS:], train_grid)
     print()
-    if f1 is None:
+    if rest is None:
         print(f"{n_splits}-split comparison: LMNN not run: {reason}")
         return
+    f1 = {method: list(table_f1[method]) + rest[method] for method in rest}
     print(f"the same F1 comparison over {n_splits} splits (the first {N_SPLITS} are the table's): "
           + ", ".join(f"{method} {np.mean(values):.3f}" for method, values in f1.items()))
     for peer in ("NCA", "LMNN"):
