@@ -82,7 +82,7 @@ class ViewRanges:
     distance_m: tuple = (0.35, 0.7)
     elevation_deg: tuple = (38.0, 58.0)
     roll_deg: float = 3.0
-    target_jitter_m: float = 0.02
+    target_jitter_m: float = 0.04
     light_elevation_deg: tuple = (30.0, 80.0)
     light_intensity: tuple = (0.55, 0.95)
     ambient: tuple = (0.2, 0.42)

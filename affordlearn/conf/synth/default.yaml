@@ -31,7 +31,7 @@ view:                        # how captures vary
   distance_m: [0.35, 0.7]    # camera to object (doa-rgbd: median 0.43 m, 5-95 % 0.35-0.60)
   elevation_deg: [38.0, 58.0]  # (doa-rgbd: median 47 deg, 5-95 % 40-52)
   roll_deg: 3.0
-  target_jitter_m: 0.02
+  target_jitter_m: 0.04       # aim off the object (doa-rgbd: its pixel centroid at 38-68 % of the width, 5-95 %)
   light_elevation_deg: [30.0, 80.0]
   light_intensity: [0.55, 0.95]
   ambient: [0.2, 0.42]
