@@ -184,11 +184,13 @@ def lmca_vote_share(
     scaler_mean: np.ndarray,
     scaler_scale: np.ndarray,
     n_neighbors: int,
+    balanced: bool = False,
 ) -> np.ndarray:
     """Share of the k nearest training captures, in one split's learnt space, that are positive.
 
     The training captures and the new ones are standardised with that split's scaler and
     projected by its L; the classifier of the paper is the majority of these k votes.
+    ``balanced``: each vote weighs one over its class's size (:func:`balanced_vote_share`).
 
     Returns
     -------
@@ -197,7 +199,27 @@ def lmca_vote_share(
     scale = np.where(np.asarray(scaler_scale) == 0.0, 1.0, scaler_scale)
     Z_train = ((X_train - scaler_mean) / scale) @ np.asarray(L).T
     Z_new = ((X_new - scaler_mean) / scale) @ np.asarray(L).T
-    return knn_vote_share(squared_distances(Z_new, Z_train), y_train, n_neighbors)
+    share = knn_vote_share(squared_distances(Z_new, Z_train), y_train, n_neighbors)
+    return balanced_vote_share(share, y_train) if balanced else share
+
+
+def balanced_vote_share(share: np.ndarray, y_train: np.ndarray) -> np.ndarray:
+    """The positive vote share with each vote weighted by one over its class's training size.
+
+    With P positive and N negative training captures, a share s of positive votes becomes
+    (s / P) / (s / P + (1 - s) / N): the share the vote would have if both classes were equally
+    common, which is what a model should assume about captures whose own share of positives it
+    does not know (a prior shift: an affordance rare in the training set may be common among new
+    captures). It is monotone in s, so it changes which captures are called positive at a
+    threshold, never their order (ROC AUC is unchanged).
+    """
+    y_train = np.asarray(y_train, dtype=bool)
+    n_pos, n_neg = int(y_train.sum()), int((~y_train).sum())
+    if n_pos == 0 or n_neg == 0:
+        return np.asarray(share, dtype=float)
+    pos = np.asarray(share, dtype=float) / n_pos
+    neg = (1.0 - np.asarray(share, dtype=float)) / n_neg
+    return pos / (pos + neg)
 
 
 def baseline_transfer_split(

@@ -23,7 +23,7 @@ from affordlearn.evaluation.tables import Cell, display_name
 
 #: Methods scored by the transfer stage, in table order, with their display names.
 TRANSFER_METHODS: dict[str, str] = {"lmca": "LMCA-R", "knn": "kNN", "svm": "SVM", "cnn_svm": "CNN-SVM",
-                                    "lmca_validated": "LMCA-R, real-validated"}
+                                    "lmca_invariant": "LMCA-R, shared groups", "lmca_validated": "LMCA-R, real-validated"}
 #: Label-blind baselines, in table order.
 BLIND: dict[str, str] = {"always_positive": "Always positive", "prevalence": "Prevalence coin"}
 
@@ -284,6 +284,17 @@ def nested_group_drops(shift: pd.DataFrame) -> list[list[str]]:
     per_group = shift[shift["group"] != "all"]
     order = per_group.sort_values("auc", ascending=False, kind="stable")["group"].tolist()
     return [order[:k] for k in range(len(order))]
+
+
+def shared_groups(shift: pd.DataFrame, max_auc: float) -> list[str]:
+    """The feature groups the two domains share: those a classifier tells apart with ROC AUC <= ``max_auc``.
+
+    ``shift`` is :func:`domain_shift_frame`'s output (the ``all`` row is ignored). It needs only
+    the features of both domains, never a label, so choosing the groups this way looks at no
+    answer of the captures it scores. Groups keep the table's order.
+    """
+    per_group = shift[shift["group"] != "all"]
+    return per_group.loc[per_group["auc"].to_numpy(float) <= float(max_auc), "group"].tolist()
 
 
 def mean_validation_auc(

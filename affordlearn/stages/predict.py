@@ -94,8 +94,12 @@ def predict_affordances(
     X_new: np.ndarray,
     model: dict[str, np.ndarray],
     n_neighbors: int,
+    balanced: bool = False,
 ) -> tuple[np.ndarray, int]:
-    """Mean kNN vote share over the trained splits of one affordance, and how many splits voted."""
+    """Mean kNN vote share over the trained splits of one affordance, and how many splits voted.
+
+    ``balanced``: each split's votes weigh one over their class's size (see
+    :func:`~affordlearn.evaluation.protocol.balanced_vote_share`)."""
     status = [str(s) for s in model["status"]]
     shares = []
     for s, st in enumerate(status):
@@ -104,7 +108,8 @@ def predict_affordances(
             continue
         train = model["train"][s]
         shares.append(lmca_vote_share(X_train[train], model["y"][train], X_new, L,
-                                      model["scaler_mean"][s], model["scaler_scale"][s], n_neighbors))
+                                      model["scaler_mean"][s], model["scaler_scale"][s], n_neighbors,
+                                      balanced=balanced))
     if not shares:
         return np.full(X_new.shape[0], np.nan), 0
     return np.mean(shares, axis=0), len(shares)

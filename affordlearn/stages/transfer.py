@@ -34,7 +34,14 @@ from omegaconf import DictConfig, OmegaConf
 from affordlearn import artifacts, files
 from affordlearn.errors import AffordlearnError
 from affordlearn.evaluation import transfer as tr
-from affordlearn.evaluation.protocol import baseline_transfer_split, lmca_refit_share
+from affordlearn.evaluation.protocol import (
+    balanced_vote_share,
+    baseline_transfer_split,
+    lmca_refit_share,
+    lmca_vote_share,
+    train_lmca_split,
+)
+from affordlearn.evaluation.splits import split_seeds
 from affordlearn.evaluation.tables import render_latex, render_markdown
 from affordlearn.parallel import parallel_map
 from affordlearn.files import affordance_columns, binary_labels, load_cnn, load_features, read_groups
@@ -47,17 +54,22 @@ log = logging.getLogger("affordlearn.transfer")
 NO_CNN = "not run: no CNN embedding"
 
 
+BASELINES = ("knn", "svm", "cnn_svm")
+
+
 def _baselines_job(item: dict[str, Any], X: np.ndarray, X_new: np.ndarray, E: np.ndarray | None,
-                   E_new: np.ndarray | None, params: dict[str, Any]) -> dict[str, np.ndarray]:
-    """One (affordance, split): kNN, SVM and CNN-SVM fitted on the split, scores on the new captures."""
+                   E_new: np.ndarray | None, params: dict[str, Any], baselines: tuple[str, ...],
+                   balanced: bool) -> dict[str, np.ndarray]:
+    """One (affordance, split): the baselines (kNN, SVM, CNN-SVM) fitted on the split, scores on the new captures."""
     out = {}
     for method, train_x, new_x in (("knn", X, X_new), ("svm", X, X_new), ("cnn_svm", E, E_new)):
-        if train_x is None or new_x is None:
+        if method not in baselines or train_x is None or new_x is None:
             continue
         res = baseline_transfer_split("knn" if method == "knn" else "svm", train_x, item["y"], item["train"],
                                       item["fold"], new_x, k=params["knn_neighbors"], C=params["svm_c"],
                                       pca_max_components=params["pca_max_components"], svm_loss=params["svm_loss"])
-        out[method] = res["score"]
+        out[method] = (balanced_vote_share(res["score"], item["y"][item["train"]])
+                       if method == "knn" and balanced else res["score"])
         out[f"{method}_p"] = res["p"]
     return out
 
@@ -84,6 +96,47 @@ def _validation_job(item: dict[str, Any], X: np.ndarray, X_val: np.ndarray, y: d
     return tr.mean_validation_auc(share, y_val, np.ones(X_val.shape[0], bool), objects_val)
 
 
+def _shared_groups_job(item: dict[str, Any], X: np.ndarray, X_new: np.ndarray, keep: np.ndarray,
+                       model: dict[str, Any], n_neighbors: int, balanced: bool) -> np.ndarray:
+    """One (affordance, split): LMCA-R cross-validated and fitted on the split's training captures using only
+    the ``keep`` columns, exactly as train does on all of them; the new captures' k-NN vote share."""
+    train = item["train"]
+    res = train_lmca_split(X[:, keep], item["y"], train, item["fold"], model, item["seed"])
+    return lmca_vote_share(X[train][:, keep], item["y"][train], X_new[:, keep], res["L"], res["scaler_mean"],
+                           res["scaler_scale"], n_neighbors, balanced=balanced)
+
+
+def shared_groups_lmca(cfg: DictConfig, out: artifacts.Staging, X: np.ndarray, X_real: np.ndarray,
+                       groups: list, shift: pd.DataFrame, jobs: list[dict[str, Any]], lmca: dict[str, Any],
+                       n_neighbors: int) -> dict[str, np.ndarray] | None:
+    """LMCA-R on the feature groups synthetic and real captures share, voted over the same 25 splits.
+
+    The groups are those whose synthetic-vs-real ROC AUC (``domain_shift.csv``) is at most
+    ``shared_groups.max_shift_auc``: a choice made from the features alone, without any real label.
+    Returns scores per affordance, or None (with a note) when no group is shared.
+    """
+    max_auc = float(cfg.shared_groups.max_shift_auc)
+    names = tr.shared_groups(shift, max_auc)
+    keep = np.zeros(X.shape[1], bool)
+    for g in groups:
+        if g.name in names:
+            keep[g.start:g.stop] = True
+    if keep.sum() < int(lmca["n_components"]):
+        out.note("lmca_invariant", f"not run: the groups with synthetic-vs-real AUC <= {max_auc:g} ({', '.join(names) or 'none'}) "
+                 f"hold fewer than n_components={int(lmca['n_components'])} columns")
+        return None
+    shares = parallel_map(partial(_shared_groups_job, X=X, X_new=X_real, keep=keep, model=lmca, n_neighbors=n_neighbors,
+                                  balanced=cfg.vote == "balanced"),
+                          jobs, n_jobs=int(cfg.n_jobs), desc="transfer LMCA-R on shared groups (affordance x split)")
+    scores = {}
+    for affordance in dict.fromkeys(job["affordance"] for job in jobs):
+        scores[affordance] = np.mean([s for job, s in zip(jobs, shares) if job["affordance"] == affordance], axis=0)
+    out.note("shared_groups", {"max_shift_auc": max_auc, "groups": names, "columns": int(keep.sum())})
+    log.info("transfer: LMCA-R on the %d groups synthetic and real captures share (AUC <= %g): %s",
+             len(names), max_auc, ", ".join(names))
+    return scores
+
+
 def cv_chosen_params(model: dict[str, np.ndarray]) -> tuple[float, float]:
     """The (c, lambda) the trained splits chose most often (the smaller c, then lambda, on ties)."""
     ok = np.asarray(model["status"]).astype(str) == "ok"
@@ -101,6 +154,15 @@ def check_validation(cfg: DictConfig) -> None:
     folds = cfg.validation.folds
     if not isinstance(folds, int) or folds < 0 or folds == 1:
         raise AffordlearnError(f"validation.folds={folds}: expected 0 (off) or an integer >= 2")
+    if cfg.vote not in ("plain", "balanced"):
+        raise AffordlearnError(f"vote={cfg.vote}: expected plain or balanced")
+    unknown = sorted(set(str(b) for b in cfg.baselines) - set(BASELINES))
+    if unknown:
+        raise AffordlearnError(f"baselines={list(cfg.baselines)}: choose from {', '.join(BASELINES)} (or [])")
+    max_auc = cfg.shared_groups.max_shift_auc
+    if max_auc is not None and (isinstance(max_auc, bool) or not isinstance(max_auc, (int, float))
+                                or not 0.5 <= float(max_auc) <= 1.0):
+        raise AffordlearnError(f"shared_groups.max_shift_auc={max_auc}: expected null (off) or a number in [0.5, 1]")
     unknown = sorted(set(str(c) for c in cfg.validation.choose) - set(CHOICES))
     if unknown or not cfg.validation.choose:
         raise AffordlearnError(f"validation.choose={list(cfg.validation.choose)}: choose from {', '.join(CHOICES)}")
@@ -197,8 +259,10 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
     threshold = float(cfg.threshold)
     n_folds = int(cfg.domain_shift_folds)
     validation = OmegaConf.to_container(cfg.validation, resolve=True)
-    config = {"threshold": threshold, "evaluate": params, "domain_shift_folds": n_folds, "seed": int(cfg.seed),
-              **({"validation": validation} if int(validation["folds"]) else {})}
+    shared = OmegaConf.to_container(cfg.shared_groups, resolve=True)
+    config = {"threshold": threshold, "vote": str(cfg.vote), "evaluate": params, "baselines": [str(b) for b in cfg.baselines], "domain_shift_folds": n_folds, "seed": int(cfg.seed),
+              **({"validation": validation} if int(validation["folds"]) else {}),
+              **({"shared_groups": shared} if shared["max_shift_auc"] is not None else {})}
     n_neighbors = int(train.config.get("lmca", {}).get("n_neighbors", 3))
 
     def build(out: artifacts.Staging) -> None:
@@ -224,8 +288,9 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
             validation_folds(cfg, objects)  # too many folds for the objects: say so before any fitting
 
         E, E_real = load_cnn(features, captures), load_cnn(real, real_captures)
-        methods = [m for m in tr.TRANSFER_METHODS if m != "lmca_validated"]
-        if E is None or E_real is None:
+        baselines = tuple(b for b in BASELINES if b in set(str(b) for b in cfg.baselines))
+        methods = [m for m in tr.TRANSFER_METHODS if m == "lmca" or m in baselines]
+        if "cnn_svm" in baselines and (E is None or E_real is None):
             methods.remove("cnn_svm")
             out.note("cnn_svm", NO_CNN)
             E = E_real = None
@@ -239,13 +304,16 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
                 raise AffordlearnError(f"{train.path / 'models' / (affordance + '.npz')}: captures differ from "
                                        f"features artifact {features.key}")
             models[affordance] = model
-            share, _ = predict_affordances(X, X_real, model, n_neighbors)
+            seeds = split_seeds(int(train.config["seed"]), affordance, len(model["status"]))
+            share, _ = predict_affordances(X, X_real, model, n_neighbors, balanced=cfg.vote == "balanced")
             scores["lmca"][affordance] = share
             jobs += [{"affordance": affordance, "split": s, "y": model["y"].astype(bool), "train": model["train"][s],
-                      "fold": model["fold"][s]}
+                      "fold": model["fold"][s], "seed": int(seeds[s])}
                      for s, status in enumerate(model["status"].astype(str)) if status == "ok"]
         base_started = time.perf_counter()
-        results = parallel_map(partial(_baselines_job, X=X, X_new=X_real, E=E, E_new=E_real, params=params), jobs,
+        results = parallel_map(partial(_baselines_job, X=X, X_new=X_real, E=E, E_new=E_real, params=params,
+                                       baselines=tuple(methods), balanced=cfg.vote == "balanced"),
+                               [j for j in jobs if baselines],
                                n_jobs=int(cfg.n_jobs), desc="transfer baselines (affordance x split)")
         base_seconds = time.perf_counter() - base_started
         chosen_p = []
@@ -257,12 +325,22 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
                           "p": int(r[f"{method}_p"])} for job, r in zip(jobs, results)]
         groups = read_groups(features, X.shape[1])
         syn_objects = labels["object"].astype(str).to_numpy()
+        shift = tr.domain_shift_frame(X, X_real, syn_objects, objects,
+                                      [(g.name, g.start, g.stop) for g in groups], n_folds=n_folds)
+        shift.to_csv(out.dir / "domain_shift.csv", index=False, float_format="%.6g")
+        if shared["max_shift_auc"] is not None:
+            invariant = shared_groups_lmca(cfg, out, X, X_real, groups, shift, jobs, dict(train.config["lmca"]),
+                                           n_neighbors)
+            if invariant is not None:
+                scores["lmca_invariant"] = invariant
+                methods.append("lmca_invariant")
         if int(validation["folds"]):
             y_syn = {a: models[a]["y"].astype(bool) for a in scored}
             scores["lmca_validated"] = validated_lmca(cfg, out, X, X_real, syn_objects, objects, groups, y_syn, y_real,
                                                       models, dict(train.config["lmca"]))
             methods.append("lmca_validated")
-        thresholds = {"lmca": threshold, "knn": threshold, "svm": 0.0, "cnn_svm": 0.0, "lmca_validated": threshold}
+        thresholds = {"lmca": threshold, "knn": threshold, "svm": 0.0, "cnn_svm": 0.0, "lmca_validated": threshold,
+                      "lmca_invariant": threshold}
 
         table = tr.transfer_frame(y_real, objects, scores, thresholds)
         table.to_csv(out.dir / "transfer.csv", index=False, float_format="%.6g")
@@ -286,9 +364,6 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
         pd.DataFrame(chosen_p, columns=["affordance", "split", "method", "p"]).to_csv(
             out.dir / "baseline_pca.csv", index=False)
 
-        shift = tr.domain_shift_frame(X, X_real, syn_objects, objects,
-                                      [(g.name, g.start, g.stop) for g in groups], n_folds=n_folds)
-        shift.to_csv(out.dir / "domain_shift.csv", index=False, float_format="%.6g")
 
         from affordlearn.analysis.figures import domain_shift_bars, transfer_auc_bars
 

@@ -93,6 +93,7 @@ class ViewRanges:
     platform_height_m: tuple = (0.05, 0.15)
     brightness: tuple = (0.38, 0.47)
     saturation: tuple = (1.3, 2.0)
+    cloth_probability: float | None = None  # share of views on a cloth (the rest: the other surfaces alike); None: all alike
 
 
 def look_at(position: np.ndarray, target: np.ndarray, roll: float = 0.0) -> np.ndarray:
@@ -140,7 +141,11 @@ def sample_view(instance: Instance, rng: np.random.Generator, ranges: ViewRanges
     light = np.array([np.cos(l_el) * np.cos(l_az), np.cos(l_el) * np.sin(l_az), np.sin(l_el)])
     light_colour = np.clip(1 + rng.normal(0, 0.04, 3), 0.85, 1.15)
 
-    surface = SURFACES[int(rng.integers(len(SURFACES)))]
+    if ranges.cloth_probability is None:
+        surface = SURFACES[int(rng.integers(len(SURFACES)))]
+    else:  # real rigs often drape one plain cloth over the support (doa-rgbd: a blue cloth over a box)
+        others = [s for s in SURFACES if s != "cloth"]
+        surface = "cloth" if rng.random() < ranges.cloth_probability else others[int(rng.integers(len(others)))]
     pal = SURFACE_COLOURS[surface]
     surf_colour = np.clip(np.asarray(pal[int(rng.integers(len(pal)))]) * rng.uniform(0.9, 1.1, 3), 0.02, 1)
     # A support about a box's size, as real captures have (a cloth over a box): its edges, the

@@ -42,6 +42,7 @@ view:                        # how captures vary
   platform_height_m: [0.05, 0.15]
   brightness: [0.38, 0.47]   # auto-exposure's target mean grey level / 255 (doa-rgbd: 0.42, IQR 0.416-0.431)
   saturation: [1.3, 2.0]     # colour camera's saturation gain (doa-rgbd's mean HSV saturation: 114 / 255)
+  cloth_probability: null    # share of views on a plain cloth, the rest on the other surfaces alike; null: all 5 alike
 colour:
   blur_sigma: 0.8            # optics of the Kinect's colour camera
   noise: 0.016               # sensor noise (fraction of full scale)
