@@ -38,3 +38,18 @@ def test_ablation_refit_at_other_dimensions_scores_the_informative_columns(d):
     scores = lmca_fixed_params(X, y, train, MODEL, trained["c"], trained["lam"], d, seed=0)
     assert 0.0 < scores["frac_nonzero"] <= 1.0
     assert scores["f1"] > 0.5  # 4 columns shifted by 2 sd: separable in any d >= 1
+
+
+def test_balanced_vote_share_known_answers():
+    from affordlearn.evaluation.protocol import balanced_vote_share
+
+    y = np.r_[np.ones(10, bool), np.zeros(90, bool)]
+    # one positive vote of three: (1/3)/10 against (2/3)/90 -> 0.818...
+    np.testing.assert_allclose(balanced_vote_share(np.array([0.0, 1 / 3, 2 / 3, 1.0]), y),
+                               [0.0, (1 / 30) / (1 / 30 + 2 / 270), (2 / 30) / (2 / 30 + 1 / 270), 1.0])
+    # equal classes: the plain share; one class only: unchanged
+    share = np.linspace(0, 1, 7)
+    np.testing.assert_allclose(balanced_vote_share(share, np.r_[np.ones(5, bool), np.zeros(5, bool)]), share)
+    np.testing.assert_array_equal(balanced_vote_share(share, np.ones(4, bool)), share)
+    # monotone: the order of the captures (their ROC AUC) never changes
+    assert np.all(np.diff(balanced_vote_share(share, y)) > 0)

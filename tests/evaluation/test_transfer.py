@@ -168,3 +168,11 @@ def test_mean_validation_auc_uses_affordances_with_both_classes():
     assert tr.mean_validation_auc(share, labels, np.ones(4, bool), objects) == pytest.approx(0.75)
     assert calls == ["x"]
     assert np.isnan(tr.mean_validation_auc(share, {"only_pos": np.ones(4, bool)}, np.ones(4, bool), objects))
+
+
+def test_shared_groups_keep_the_groups_the_domains_share():
+    shift = pd.DataFrame({"group": ["volume", "hog", "brightness", "all"], "columns": [1, 40, 11, 52],
+                          "auc": [0.62, 0.95, 0.8, 0.99]})
+    assert tr.shared_groups(shift, 0.8) == ["volume", "brightness"]  # at most the bound; "all" never counts
+    assert tr.shared_groups(shift, 0.6) == []
+    assert tr.shared_groups(shift, 1.0) == ["volume", "hog", "brightness"]

@@ -64,7 +64,7 @@ def test_transfer_scores_every_method_on_the_real_captures(trained, tmp_path, mo
     skipped = {s["item"]: s["reason"] for s in result.manifest["skipped"]["items"]}
     assert set(skipped) == {"spraying", "eating_from"} and skipped["spraying"].startswith("no model")
     # the fake signal carries to the second draw: every method ranks the real captures well
-    for method in ("lmca", "knn", "svm", "cnn_svm"):
+    for method in ("lmca", "knn", "svm", "cnn_svm", "lmca_invariant"):
         assert table.loc["average", f"{method}_auc"] > 0.85, method
         assert table.loc["average", f"{method}_f1"] > table.loc["average", "always_positive_f1"], method
     y = {"stirring": 8 / 24, "pouring": 12 / 24}
@@ -72,7 +72,9 @@ def test_transfer_scores_every_method_on_the_real_captures(trained, tmp_path, mo
         assert table.loc[a, "prevalence"] == pytest.approx(pi)
         assert table.loc[a, "always_positive_f1"] == pytest.approx(2 * pi / (1 + pi))
     scores = pd.read_csv(result.path / "scores.csv")
-    assert len(scores) == 4 * 2 * 48 and set(scores["method"]) == {"lmca", "knn", "svm", "cnn_svm"}
+    assert len(scores) == 5 * 2 * 48 and set(scores["method"]) == {"lmca", "knn", "svm", "cnn_svm", "lmca_invariant"}
+    # the second draw shares every group: LMCA-R on the shared groups uses all columns
+    assert result.manifest["notes"]["shared_groups"]["groups"] == ["volume", "shape_primitive", "hog"]
     lm = scores[scores["method"] == "lmca"]
     assert lm["score"].between(0, 1).all() and (lm["predicted"] == (lm["score"] >= 0.5)).all()
     per_object = pd.read_csv(result.path / "per_object.csv")
@@ -119,10 +121,44 @@ def test_real_validated_lmca_never_chooses_on_the_objects_it_scores(trained, tmp
                                                          "validation.folds=30"]))
 
 
+def test_shared_groups_leave_out_the_group_real_captures_shift(trained, tmp_path, monkeypatch):
+    outputs, _, art = trained
+    real = _real_features(outputs)
+    hog = slice(4, fakes.D)  # the fakes' groups: volume 0, shape_primitive 1-3, hog 4-19
+    with np.load(real.path / "features.npz") as npz:
+        arrays = dict(npz)
+    arrays["X"] = arrays["X"].copy()
+    arrays["X"][:, hog] += 10.0  # the real captures' HoG differs by far more than its spread
+    np.savez(real.path / "features.npz", **arrays)
+    from affordlearn.stages import extract
+
+    monkeypatch.setattr(extract, "run", lambda cfg: real)
+    base = [f"inputs.train={art.key}", f"captures={tmp_path}", "n_jobs=1", "baselines=[]"]
+    result = transfer.run(fakes.compose("transfer", outputs, base))
+    shift = pd.read_csv(result.path / "domain_shift.csv").set_index("group")
+    assert shift.loc["hog", "auc"] > 0.95 and shift.loc["volume", "auc"] < 0.8
+    assert result.manifest["notes"]["shared_groups"]["groups"] == ["volume", "shape_primitive"]
+    table = pd.read_csv(result.path / "transfer.csv").set_index("affordance")
+    # no baselines asked for: LMCA-R and its shared-groups row only
+    assert not any(c.startswith(("knn_", "svm_", "cnn_svm_")) for c in table.columns)
+    assert table.loc["average", "lmca_invariant_auc"] > 0.85
+    off = transfer.run(fakes.compose("transfer", outputs, [*base, "shared_groups.max_shift_auc=null"]))
+    assert "lmca_invariant_auc" not in pd.read_csv(off.path / "transfer.csv").columns
+    # plain votes (the paper's majority): another run, the same order of captures (the balanced share is a
+    # monotone map of the plain one; its known answers are in tests/evaluation/test_protocol.py)
+    plain = transfer.run(fakes.compose("transfer", outputs, [*base, "vote=plain"]))
+    assert plain.key != result.key
+    pd.testing.assert_series_equal(pd.read_csv(plain.path / "transfer.csv")["lmca_auc"], table["lmca_auc"].reset_index(drop=True))
+
+
 def test_transfer_bad_input(trained, tmp_path, monkeypatch):
     outputs, _, art = trained
     with pytest.raises(AffordlearnError, match="captures="):
         transfer.run(fakes.compose("transfer", outputs, [f"inputs.train={art.key}"]))
+    for bad, key in (("vote=majority", "vote="), ("baselines=[lda]", "baselines="),
+                     ("shared_groups.max_shift_auc=2", "shared_groups.max_shift_auc")):
+        with pytest.raises(AffordlearnError, match=key):
+            transfer.run(fakes.compose("transfer", outputs, [f"inputs.train={art.key}", f"captures={tmp_path}", bad]))
     unlabelled = _real_features(outputs, labelled=False)
     from affordlearn.stages import extract
 
