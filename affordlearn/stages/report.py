@@ -249,6 +249,15 @@ def matching_transfer(cfg, evaluate: artifacts.Artifact) -> artifacts.Artifact |
     return transfer
 
 
+def _vote_sentence(transfer: artifacts.Artifact) -> str:
+    notes = transfer.manifest.get("notes", {}).get("shared_groups") or {}
+    groups = f" The shared groups: {', '.join(notes['groups'])} ({notes['columns']} columns)." if notes else ""
+    if transfer.config.get("vote", "plain") == "balanced":
+        return ("The k-NN votes weigh one over their class's training size, since the real share of positives is "
+                "unknown (a prior shift); this moves the calls at the 0.5 threshold, not the AUC." + groups)
+    return "The k-NN votes are the paper's plain majority." + groups
+
+
 def _transfer(transfer: artifacts.Artifact | None, figures: _Figures) -> list[doc.Block]:
     blocks = [doc.heading("5. Synthetic to real")]
     if transfer is None:
@@ -263,7 +272,10 @@ def _transfer(transfer: artifacts.Artifact | None, figures: _Figures) -> list[do
         f"{counts.get('objects', '?')} objects ({dataset}) over the {counts.get('affordances', '?')} affordances "
         "with a positive and a negative real object. LMCA-R: the 25 split models' mean k-NN vote share (as "
         "`predict`); kNN, SVM, CNN-SVM: the same 25 training splits, each with its CV-chosen PCA dimension, "
-        "score averaged over the splits. Cells: F1 / ROC AUC of the score (accuracy %); the label-blind answers "
+        "score averaged over the splits. LMCA-R, shared groups (when shown): LMCA-R cross-validated and fitted "
+        "on the same splits using only the feature groups synthetic and real captures share (the groups the "
+        "diagnostic below cannot tell apart, chosen from the features alone, never from a real label). "
+        f"{_vote_sentence(transfer)} Cells: F1 / ROC AUC of the score (accuracy %); the label-blind answers "
         "(always positive; a coin at the real share of positives) score AUC 0.5."))
     blocks.append(doc.table(transfer.file("transfer.md").read_text(),
                             f"Synthetic to real (transfer artifact {transfer.key})"))
