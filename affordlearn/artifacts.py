@@ -118,8 +118,16 @@ def _module_file(package_root: Path, module: str) -> Path | None:
 
 def _imported_modules(path: Path, module: str, package: str) -> set[str]:
     """affordlearn modules ``path`` imports anywhere (top level or inside functions)."""
-    tree = ast.parse(path.read_text(), filename=str(path))
     here = module if path.name == "__init__.py" else module.rpartition(".")[0]
+    return set(_imports_in_source(path.read_text(), str(path), here, package))
+
+
+@functools.lru_cache(maxsize=None)
+def _imports_in_source(source: str, filename: str, here: str, package: str) -> frozenset[str]:
+    """The parse behind :func:`_imported_modules`, once per source text: every stage's key walks
+    most of the package, and parsing it again for each stage and artifact cost seconds. Keyed by
+    the text itself, so an edited file is parsed anew."""
+    tree = ast.parse(source, filename=filename)
     found: set[str] = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
@@ -134,7 +142,7 @@ def _imported_modules(path: Path, module: str, package: str) -> set[str]:
             found.add(base)
             # ``from affordlearn.stages import segment`` imports the submodule segment.
             found.update(f"{base}.{alias.name}" for alias in node.names)
-    return {m for m in found if m == package or m.startswith(package + ".")}
+    return frozenset(m for m in found if m == package or m.startswith(package + "."))
 
 
 def module_closure(module: str, package_root: Path = PACKAGE_ROOT) -> list[Path]:

@@ -208,7 +208,7 @@ def test_on_error_fail_exits_nonzero_with_one_line(tiny_dataset, tmp_path):
 
 
 @pytest.mark.slow
-def test_sigkill_mid_write_leaves_no_complete_artifact(tiny_dataset, tmp_path):
+def test_sigkill_mid_write_leaves_no_complete_artifact(compose_cfg, tiny_dataset, tmp_path):
     # Make the stage slow enough to kill mid-write: 400 full-size captures (hard links, no disk).
     rng = np.random.default_rng(1)
     big_rgb = tiny_dataset / "big_rgb.jpg"
@@ -225,20 +225,25 @@ def test_sigkill_mid_write_leaves_no_complete_artifact(tiny_dataset, tmp_path):
             os.link(big_rgb, tiny_dataset / obj / f"{obj}{i:03d}_rgb.jpg")
             os.link(big_depth, tiny_dataset / obj / f"{obj}{i:03d}_depth.png")
     out = tmp_path / "out"
-    proc = subprocess.Popen([sys.executable, "-m", "affordlearn", "ingest", f"captures={tiny_dataset}",
-                             f"outputs_root={out}"], cwd=tmp_path, stderr=subprocess.PIPE, text=True)
-    deadline = time.time() + 60
-    while time.time() < deadline and not list((out / "ingest").glob(".staging-*/ingest.log")):
-        time.sleep(0.05)
-    time.sleep(0.5)
+    # stderr to a file: a pipe nobody reads could fill and stall the child before it starts writing
+    with open(tmp_path / "killed.stderr", "w") as stderr:
+        proc = subprocess.Popen([sys.executable, "-m", "affordlearn", "ingest", f"captures={tiny_dataset}",
+                                 f"outputs_root={out}"], cwd=tmp_path, stderr=stderr, text=True)
+    # Kill on the child's own sign that it is writing (its staging log exists) while it still runs,
+    # however long a loaded machine takes to get it there; the bound only catches a hang.
+    hang_guard = time.monotonic() + 900
+    while proc.poll() is None and not list((out / "ingest").glob(".staging-*/ingest.log")):
+        assert time.monotonic() < hang_guard, "ingest never started writing"
+        time.sleep(0.02)
+    assert proc.poll() is None, "ingest finished before the kill: " + (tmp_path / "killed.stderr").read_text()[-2000:]
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
     assert list((out / "ingest").glob(".staging-*")), "the kill should have hit mid-write"
     assert artifacts.find_latest(out, "ingest") is None
-    r = _cli([f"captures={tiny_dataset}", f"outputs_root={out}"], tmp_path)
-    assert r.returncode == 0, r.stderr
-    art = artifacts.find_latest(out, "ingest")
+    # The rerun is about the artifact store, not the CLI: in this process, no subprocess timeout.
+    art = _ingest(compose_cfg, tiny_dataset, out)
     assert art is not None and art.manifest["counts"]["captures"] == 400
+    assert artifacts.find_latest(out, "ingest").key == art.key
     assert not list((out / "ingest").glob(".staging-*"))  # the dead run's staging was cleaned
 
 

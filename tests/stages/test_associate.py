@@ -17,11 +17,6 @@ from affordlearn.stages import associate  # noqa: E402
 
 
 @pytest.fixture(scope="module")
-def pipeline(tmp_path_factory):
-    return fakes.make_pipeline(tmp_path_factory.mktemp("associate"))
-
-
-@pytest.fixture(scope="module")
 def artifact(pipeline):
     return associate.run(fakes.compose("associate", pipeline["outputs"]))
 

@@ -17,11 +17,6 @@ from affordlearn.stages import project  # noqa: E402
 
 
 @pytest.fixture(scope="module")
-def pipeline(tmp_path_factory):
-    return fakes.make_pipeline(tmp_path_factory.mktemp("project"))
-
-
-@pytest.fixture(scope="module")
 def artifact(pipeline):
     return project.run(fakes.compose("project", pipeline["outputs"], ["project.objects_per_affordance=3"]))
 

@@ -17,11 +17,6 @@ from affordlearn.stages import select  # noqa: E402
 
 
 @pytest.fixture(scope="module")
-def pipeline(tmp_path_factory):
-    return fakes.make_pipeline(tmp_path_factory.mktemp("select"))
-
-
-@pytest.fixture(scope="module")
 def artifact(pipeline):
     return select.run(fakes.compose("select", pipeline["outputs"]))
 
