@@ -40,7 +40,7 @@ from affordlearn.parallel import parallel_map
 from affordlearn.files import affordance_columns, binary_labels, load_cnn, load_features, read_groups
 from affordlearn.stages._analysis import save_figure
 from affordlearn.stages._common import hydra_stage
-from affordlearn.stages.predict import extract_config, predict_affordances, trained_features
+from affordlearn.stages._new_captures import extract_config, predict_affordances, trained_features
 
 log = logging.getLogger("affordlearn.transfer")
 

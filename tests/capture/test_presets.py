@@ -15,7 +15,8 @@ from omegaconf import OmegaConf
 from affordlearn import artifacts
 from affordlearn.capture.presets import part_labels, read_category_table
 from affordlearn.errors import AffordlearnError
-from affordlearn.stages import extract, predict
+from affordlearn.stages import extract
+from affordlearn.stages._new_captures import extract_config
 from affordlearn.stages._common import CONF_DIR
 from tests.capture.public_fixtures import UMD_INTRINSICS, write_bop_fixture, write_umd_fixture
 from tests.stages.test_features import SMALL_BOOKS, material_folder
@@ -124,7 +125,7 @@ def test_predict_takes_the_ingest_options():
         cfg = compose("predict", overrides=["ingest=umd", "captures=/new", "ingest.intrinsics.fx=600"])
         features = artifacts.Artifact("features", "k", Path("/none"),
                                       {"config": {}, "inputs": {}})
-        ext = predict.extract_config(cfg, features)
+        ext = extract_config(cfg, features)
     assert ext.ingest.mask_pattern == cfg.ingest.mask_pattern and ext.ingest.labels == "parts"
     assert ext.ingest.intrinsics.fx == 600 and ext.ingest.require_labels is False
     assert OmegaConf.select(ext, "features.reuse_models_from") == "k"

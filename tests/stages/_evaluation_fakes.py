@@ -69,6 +69,14 @@ def make_features_artifact(outputs: Path, with_cnn: bool = True, seed: int = 0) 
                              inputs={}, build=build)
 
 
+def make_trained(outputs: Path) -> tuple[artifacts.Artifact, artifacts.Artifact]:
+    """The fake features artifact and a train artifact fitted on it with :data:`FAST`."""
+    from affordlearn.stages import train
+
+    features = make_features_artifact(outputs)
+    return features, train.run(compose("train", outputs, FAST))
+
+
 def compose(stage: str, outputs: Path, overrides: list[str] | None = None):
     from hydra import compose as hydra_compose, initialize_config_dir
 

@@ -14,7 +14,8 @@ import _evaluation_fakes as fakes  # noqa: E402
 from affordlearn import artifacts  # noqa: E402
 from affordlearn.errors import AffordlearnError  # noqa: E402
 from affordlearn.evaluation.protocol import lmca_vote_share  # noqa: E402
-from affordlearn.stages import predict, train  # noqa: E402
+from affordlearn.stages import predict  # noqa: E402
+from affordlearn.stages._new_captures import extract_config  # noqa: E402
 
 
 def test_vote_share_known_answer():
@@ -32,9 +33,7 @@ def test_vote_share_known_answer():
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory):
     outputs = tmp_path_factory.mktemp("outputs")
-    features = fakes.make_features_artifact(outputs)
-    art = train.run(fakes.compose("train", outputs, fakes.FAST))
-    return outputs, features, art
+    return (outputs, *fakes.make_trained(outputs))
 
 
 def _new_features(outputs: Path, objects: list[int]) -> artifacts.Artifact:
@@ -106,6 +105,6 @@ def test_predict_bad_input(trained, tmp_path):
 def test_extract_config_copies_the_trained_feature_settings(trained, tmp_path):
     outputs, features, _ = trained
     cfg = fakes.compose("predict", outputs, [f"captures={tmp_path}"])
-    ext = predict.extract_config(cfg, features)
+    ext = extract_config(cfg, features)
     assert ext.features.reuse_models_from == features.key
     assert ext.seed == 0 and ext.outputs_root == str(outputs)

@@ -14,15 +14,13 @@ import _evaluation_fakes as fakes  # noqa: E402
 
 from affordlearn import artifacts  # noqa: E402
 from affordlearn.errors import AffordlearnError  # noqa: E402
-from affordlearn.stages import train, transfer  # noqa: E402
+from affordlearn.stages import transfer  # noqa: E402
 
 
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory):
     outputs = tmp_path_factory.mktemp("outputs")
-    features = fakes.make_features_artifact(outputs)
-    art = train.run(fakes.compose("train", outputs, fakes.FAST))
-    return outputs, features, art
+    return (outputs, *fakes.make_trained(outputs))
 
 
 def _real_features(outputs: Path, labelled: bool = True) -> artifacts.Artifact:

@@ -1,0 +1,77 @@
+"""What predict and transfer share: new captures featurised exactly as a train artifact's training
+captures were (same segment and features config, the same codebooks and material model through
+``features.reuse_models_from``), and the mean vote of the artifact's split models on them.
+"""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+
+import numpy as np
+from omegaconf import DictConfig, OmegaConf, open_dict
+
+from affordlearn import artifacts
+from affordlearn.evaluation.protocol import lmca_vote_share
+from affordlearn.stages._common import CONF_DIR
+
+
+def trained_features(cfg: DictConfig, train: artifacts.Artifact) -> artifacts.Artifact:
+    """The features artifact the model was trained on; it must live under ``outputs_root``,
+    where extract's ``features.reuse_models_from`` looks for it."""
+    outputs_root = cfg.get("outputs_root", "outputs")
+    features = artifacts.upstream(outputs_root, train, "features")
+    return artifacts.load(outputs_root, "features", features.key)
+
+
+def extract_config(cfg: DictConfig, features: artifacts.Artifact) -> DictConfig:
+    """The extract config that featurises new captures exactly as the training captures were."""
+    from hydra import compose, initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    overrides = [f"outputs_root={cfg.get('outputs_root', 'outputs')}", f"n_jobs={int(cfg.n_jobs)}",
+                 f"on_error={cfg.get('on_error', 'skip')}", "ingest.require_labels=false"]
+    if GlobalHydra.instance().is_initialized():
+        ext = compose(config_name="extract", overrides=overrides)
+    else:
+        with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
+            ext = compose(config_name="extract", overrides=overrides)
+    seg_key = features.manifest.get("inputs", {}).get("segment", {}).get("key")
+    with open_dict(ext):
+        ext.captures = str(Path(str(cfg.captures)).expanduser().resolve())
+        if "ingest" in cfg:  # predict reads what ingest reads (ingest=<preset>, index_file, patterns)
+            ext.ingest = copy.deepcopy(cfg.ingest)
+            ext.ingest.require_labels = False
+        ext.force = bool(cfg.get("force", False))
+        if "seed" in features.config:
+            ext.seed = int(features.config["seed"])
+        if "features" in features.config:
+            ext.features = OmegaConf.create(features.config["features"])
+        if seg_key:
+            seg = artifacts.load(cfg.get("outputs_root", "outputs"), "segment", seg_key)
+            if "segment" in seg.config:
+                ext.segment = OmegaConf.create(seg.config["segment"])
+        ext.features.reuse_models_from = features.key
+        ext.purpose = "predict"  # never the "latest" ingest/segment/features of a later stage
+    return ext
+
+
+def predict_affordances(
+    X_train: np.ndarray,
+    X_new: np.ndarray,
+    model: dict[str, np.ndarray],
+    n_neighbors: int,
+) -> tuple[np.ndarray, int]:
+    """Mean kNN vote share over the trained splits of one affordance, and how many splits voted."""
+    status = [str(s) for s in model["status"]]
+    shares = []
+    for s, st in enumerate(status):
+        L = model["L"][s]
+        if st != "ok" or not np.all(np.isfinite(L)):
+            continue
+        train = model["train"][s]
+        shares.append(lmca_vote_share(X_train[train], model["y"][train], X_new, L,
+                                      model["scaler_mean"][s], model["scaler_scale"][s], n_neighbors))
+    if not shares:
+        return np.full(X_new.shape[0], np.nan), 0
+    return np.mean(shares, axis=0), len(shares)
