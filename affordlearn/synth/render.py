@@ -64,9 +64,8 @@ class View:
     wall_normal: list
     wall_colour: list
     floor_colour: list
-    exposure: float              # brightness the auto-exposure aims at: mean grey level / 255
+    exposure: float
     white_balance: list
-    saturation: float            # the colour camera's saturation gain
     misregistration: list        # dx, dy (px): depth image = colour image shifted by this
     noise_seed: int
     platform: list = (0.0, 0.0)  # side, height (m) of a raised square platform under the object (0: none)
@@ -79,10 +78,10 @@ class View:
 class ViewRanges:
     """Ranges views are sampled from (config group synth/, key ``view``)."""
 
-    distance_m: tuple = (0.35, 0.7)
-    elevation_deg: tuple = (38.0, 58.0)
+    distance_m: tuple = (0.5, 0.9)
+    elevation_deg: tuple = (35.0, 65.0)
     roll_deg: float = 3.0
-    target_jitter_m: float = 0.04
+    target_jitter_m: float = 0.02
     light_elevation_deg: tuple = (30.0, 80.0)
     light_intensity: tuple = (0.55, 0.95)
     ambient: tuple = (0.2, 0.42)
@@ -91,8 +90,6 @@ class ViewRanges:
     platform_probability: float = 0.0     # share of views with the object on a raised platform
     platform_size_m: float = 0.4          # its square top's side
     platform_height_m: tuple = (0.05, 0.15)
-    brightness: tuple = (0.38, 0.47)
-    saturation: tuple = (1.3, 2.0)
     cloth_probability: float | None = None  # share of views on a cloth (the rest: the other surfaces alike); None: all alike
 
 
@@ -148,9 +145,7 @@ def sample_view(instance: Instance, rng: np.random.Generator, ranges: ViewRanges
         surface = "cloth" if rng.random() < ranges.cloth_probability else others[int(rng.integers(len(others)))]
     pal = SURFACE_COLOURS[surface]
     surf_colour = np.clip(np.asarray(pal[int(rng.integers(len(pal)))]) * rng.uniform(0.9, 1.1, 3), 0.02, 1)
-    # A support about a box's size, as real captures have (a cloth over a box): its edges, the
-    # floor and the walls around are in view at these distances.
-    size = np.array([rng.uniform(0.6, 1.1), rng.uniform(0.45, 0.8)])
+    size = np.array([rng.uniform(1.2, 1.8), rng.uniform(0.8, 1.2)])
     centre = rng.uniform(-0.25, 0.25, 2) * size / 2
     forward = np.array([-np.cos(az), -np.sin(az), 0.0])
     wall_point = target + forward * (dist * np.cos(elev) + rng.uniform(1.0, 2.0))
@@ -167,9 +162,8 @@ def sample_view(instance: Instance, rng: np.random.Generator, ranges: ViewRanges
         wall_point=wall_point.tolist(), wall_normal=(-forward).tolist(),
         wall_colour=(np.array([0.82, 0.8, 0.76]) * rng.uniform(0.8, 1.05)).tolist(),
         floor_colour=(np.array([0.5, 0.48, 0.45]) * rng.uniform(0.7, 1.2)).tolist(),
-        exposure=float(rng.uniform(*ranges.brightness)), white_balance=rng.uniform(0.94, 1.06, 3).tolist(),
+        exposure=float(rng.uniform(0.9, 1.15)), white_balance=rng.uniform(0.94, 1.06, 3).tolist(),
         misregistration=mis, noise_seed=int(rng.integers(1, 2**31 - 1)),
-        saturation=float(rng.uniform(*ranges.saturation)),
     )
     # Drawn last and only when asked for, so views without a platform stay what they were.
     if ranges.platform_probability > 0 and rng.random() < ranges.platform_probability:
@@ -428,29 +422,15 @@ def _vignette(h: int, w: int) -> np.ndarray:
 
 def _finish_colour(colour: np.ndarray, view: View, rng: np.random.Generator, blur_sigma: float,
                    colour_noise: float) -> np.ndarray:
-    """Auto-exposure, white balance, vignetting, gamma, saturation, sensor noise and optical blur
-    -> uint8 RGB.
-
-    Like the Kinect v1's colour camera, the exposure is automatic: the gain brings the image's
-    mean grey level to ``view.exposure`` (doa-rgbd's captures sit at 108 / 255, interquartile
-    106-110), whatever the light. The camera's processing boosts saturation (doa-rgbd's mean HSV
-    saturation is 114 / 255) and smooths the sensor noise: the noise is added before the blur,
-    so it is spatially correlated like a demosaiced, denoised image's.
-    """
+    """Exposure, white balance, vignetting, gamma, optical blur and sensor noise -> uint8 RGB."""
     h, w = colour.shape[:2]
-    gain = np.asarray(view.white_balance, np.float32)
+    gain = np.float32(view.exposure) * np.asarray(view.white_balance, np.float32)
     img = colour * gain[None, None, :] * _vignette(h, w)[..., None]
-    lut = len(_GAMMA_LUT) - 1
-    mean_grey = float(_GAMMA_LUT[np.clip(img[::4, ::4].mean(axis=2) * lut, 0, lut).astype(np.int32)].mean())
-    # Gamma is a power law, so scaling linear light by k scales the encoded image by k^(1/2.2).
-    k = (np.float32(view.exposure) / max(mean_grey, 1e-3)) ** 2.2
     # Gamma through a lookup table: a power over every pixel is the slowest step otherwise.
-    img = _GAMMA_LUT[np.clip(img * (k * lut), 0, lut).astype(np.int32)]
-    grey = img.mean(axis=2, keepdims=True)
-    img = grey + np.float32(view.saturation) * (img - grey)
-    img += rng.standard_normal(img.shape, dtype=np.float32) * np.float32(colour_noise)
+    img = _GAMMA_LUT[np.clip(img * (len(_GAMMA_LUT) - 1), 0, len(_GAMMA_LUT) - 1).astype(np.int32)]
     if blur_sigma > 0:
         img = cv2.GaussianBlur(img, (0, 0), blur_sigma)
+    img += rng.standard_normal(img.shape, dtype=np.float32) * np.float32(colour_noise)
     return np.clip(np.rint(img * 255), 0, 255).astype(np.uint8)
 
 

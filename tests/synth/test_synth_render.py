@@ -108,24 +108,3 @@ def test_part_labels_name_the_hit_part_and_follow_the_depth_shift():
     assert seen == {"blade", "handle"}
     np.testing.assert_array_equal(out["part"][2:, 3:], labels[:-2, :-3])
     assert (out["part"][:2] == -1).all()
-
-
-def test_auto_exposure_brings_the_mean_grey_level_to_the_target_whatever_the_light():
-    inst = C.sample_instance("Block", np.random.default_rng(0))
-    for target in (0.35, 0.45):
-        means = []
-        for intensity, ambient in ((0.3, 0.1), (0.95, 0.42)):
-            view = top_down(inst, exposure=target, light_intensity=intensity, ambient=ambient, surface="paper",
-                            surface_colour=[0.6, 0.6, 0.6], saturation=1.0)
-            means.append(render(box_part(), view, INTR, kinect=None, colour_noise=0.0)["rgb"].mean() / 255)
-        np.testing.assert_allclose(means, target, atol=0.03)
-
-
-def test_saturation_gain_spreads_the_channels_around_the_same_grey():
-    inst = C.sample_instance("Block", np.random.default_rng(0))
-    plain, vivid = (render(box_part(), top_down(inst, saturation=s), INTR, kinect=None, colour_noise=0.0)["rgb"]
-                    .astype(float) for s in (1.0, 1.6))
-    mask = render(box_part(), top_down(inst), INTR, kinect=None)["mask_rgb"]
-    spread = [np.ptp(img[mask], axis=1).mean() for img in (plain, vivid)]
-    assert spread[1] > 1.4 * spread[0]  # the red box gets redder
-    np.testing.assert_allclose(vivid[mask].mean(), plain[mask].mean(), atol=6)

@@ -4,7 +4,7 @@
 n_objects: 100
 n_captures: 266              # 2-3 views per object
 rgb_format: jpg              # jpg | png (colour images; depth is always 16-bit PNG)
-jpeg_quality: 94              # doa-rgbd's JPEG quantisation tables are quality 94's
+jpeg_quality: 92
 plan:                        # choosing objects so label counts match the targets (seeded)
   pool_per_type: 16          # candidate instances drawn per object type
   iterations: 20000          # local-search steps
@@ -28,10 +28,10 @@ kinect:                      # sensor model (Nguyen, Izadi and Lovell 2012; stru
   speckle_dropout: 0.0005
   blob_scale_px: 9.0
 view:                        # how captures vary
-  distance_m: [0.35, 0.7]    # camera to object (doa-rgbd: median 0.43 m, 5-95 % 0.35-0.60)
-  elevation_deg: [38.0, 58.0]  # (doa-rgbd: median 47 deg, 5-95 % 40-52)
+  distance_m: [0.5, 0.9]     # camera to object
+  elevation_deg: [35.0, 65.0]
   roll_deg: 3.0
-  target_jitter_m: 0.04       # aim off the object (doa-rgbd: its pixel centroid at 38-68 % of the width, 5-95 %)
+  target_jitter_m: 0.02
   light_elevation_deg: [30.0, 80.0]
   light_intensity: [0.55, 0.95]
   ambient: [0.2, 0.42]
@@ -40,8 +40,6 @@ view:                        # how captures vary
   platform_probability: 0.0  # share of views with the object on a raised platform (a turntable) on the table
   platform_size_m: 0.4       # ... its square top's side
   platform_height_m: [0.05, 0.15]
-  brightness: [0.38, 0.47]   # auto-exposure's target mean grey level / 255 (doa-rgbd: 0.42, IQR 0.416-0.431)
-  saturation: [1.3, 2.0]     # colour camera's saturation gain (doa-rgbd's mean HSV saturation: 114 / 255)
   cloth_probability: null    # share of views on a plain cloth, the rest on the other surfaces alike; null: all 5 alike
 colour:
   blur_sigma: 0.8            # optics of the Kinect's colour camera
