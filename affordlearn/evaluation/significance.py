@@ -58,6 +58,15 @@ def corrected_standard_error(values, test_train_ratio: float) -> float:
     return float(np.sqrt((1.0 / len(values) + test_train_ratio) * values.var(ddof=1)))
 
 
+def _paired_differences(a, b, what: str) -> np.ndarray:
+    """``a - b`` of two paired sequences of equal length, pairs with a NaN dropped."""
+    a = np.asarray(a, dtype=np.float64).ravel()
+    b = np.asarray(b, dtype=np.float64).ravel()
+    if a.shape != b.shape:
+        raise ValueError(f"paired {what} need equal lengths, got {a.shape} and {b.shape}")
+    return _finite(a - b)
+
+
 def corrected_resampled_ttest(a, b, test_train_ratio: float) -> TestResult:
     """The corrected resampled t-test of paired per-split scores ``a`` against ``b`` (two-sided).
 
@@ -73,12 +82,7 @@ def corrected_resampled_ttest(a, b, test_train_ratio: float) -> TestResult:
     TestResult with ``statistic`` t on J - 1 degrees of freedom. Identical differences give
     p = 1 when they are all zero and p = 0 otherwise (no variance: the sign is certain).
     """
-    a = np.asarray(a, dtype=np.float64).ravel()
-    b = np.asarray(b, dtype=np.float64).ravel()
-    if a.shape != b.shape:
-        raise ValueError(f"paired scores need equal lengths, got {a.shape} and {b.shape}")
-    diff = a - b
-    diff = diff[np.isfinite(diff)]
+    diff = _paired_differences(a, b, "scores")
     n = len(diff)
     if n < 2:
         return TestResult(float(diff.mean()) if n else float("nan"), float("nan"), float("nan"), float("nan"), n)
@@ -97,12 +101,7 @@ def wilcoxon_signed_rank(a, b) -> TestResult:
     non-zero difference gives p = NaN (no evidence either way). ``statistic`` is the smaller rank sum
     and ``standard_error`` the plain standard error of the differences.
     """
-    a = np.asarray(a, dtype=np.float64).ravel()
-    b = np.asarray(b, dtype=np.float64).ravel()
-    if a.shape != b.shape:
-        raise ValueError(f"paired values need equal lengths, got {a.shape} and {b.shape}")
-    diff = a - b
-    diff = diff[np.isfinite(diff)]
+    diff = _paired_differences(a, b, "values")
     n = len(diff)
     mean = float(diff.mean()) if n else float("nan")
     se = standard_error(diff)

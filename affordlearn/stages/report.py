@@ -54,6 +54,22 @@ class _Figures:
         self.count += 1
         return doc.image(relative, data, caption)
 
+    def of(self, art: artifacts.Artifact, name: str, caption: str) -> doc.Block:
+        """The figure ``name`` of ``art``, copied to ``figures/<its stage>/<its file name>``."""
+        return self.block(art.file(name), f"figures/{art.stage}/{Path(name).name}", caption)
+
+
+def _per_affordance_figures(figures: _Figures, art: artifacts.Artifact, affordances, caption: str) -> list[doc.Block]:
+    """``figures/<affordance>.png`` of ``art`` for each affordance, copied to ``figures/<stage>/`` and
+    captioned "<Affordance>: <caption>"."""
+    return [figures.of(art, f"figures/{affordance}.png", f"{display_name(affordance)}: {caption}")
+            for affordance in affordances]
+
+
+def _opening(heading: str, text: str, level: int = 2) -> list[doc.Block]:
+    """A section's first blocks: its heading and the paragraph that says what it shows."""
+    return [doc.heading(heading, level), doc.paragraph(text)]
+
 
 def _alpha(evaluate: artifacts.Artifact) -> float:
     return float(evaluate.config.get("evaluate", {}).get("alpha", 0.05))
@@ -95,15 +111,13 @@ def _classification(evaluate: artifacts.Artifact) -> list[doc.Block]:
     import pandas as pd
 
     alpha = _alpha(evaluate)
-    blocks = [doc.heading("1. Affordance classification (Table 1)")]
-    blocks.append(doc.paragraph(
+    blocks = _opening("1. Affordance classification (Table 1)",
         "F1 \u00b1 its standard error and accuracy (%) averaged over the test sides of the seeded 70/30 splits; LMCA-R "
         "also gives the share of feature columns its transform keeps; positives/negatives next to the affordance; best "
         "per row in bold. The splits overlap, so the standard error is Nadeau and Bengio's corrected one "
         "(variance inflated by n_test/n_train; the plain s/sqrt(J) is in table1.csv). An arrow on a baseline marks a "
         "significant difference to LMCA-R at alpha = " + f"{alpha}" + " (down: LMCA-R better; up: LMCA-R worse) by the "
-        "corrected resampled t-test over the splits; on the Average row by the Wilcoxon signed-rank test over affordances."
-    ))
+        "corrected resampled t-test over the splits; on the Average row by the Wilcoxon signed-rank test over affordances.")
     blocks.append(doc.table(evaluate.file("table1.md").read_text(), f"Table 1 (evaluate artifact {evaluate.key})"))
     blocks.append(doc.paragraph(significance_sentences(pd.read_csv(evaluate.file("table1.csv")), alpha)))
     blocks.append(doc.heading("Side by side with the paper", 3))
@@ -116,29 +130,24 @@ def _classification(evaluate: artifacts.Artifact) -> list[doc.Block]:
 
 
 def _selection(select: artifacts.Artifact, figures: _Figures) -> list[doc.Block]:
-    blocks = [doc.heading("2. Feature selection (Fig. 3-4)")]
-    blocks.append(doc.paragraph(
+    blocks = _opening("2. Feature selection (Fig. 3-4)",
         "Per affordance: the column norms of L (which acts on standardised features) averaged over the splits and "
         "normalised to sum 1. Left bars: each feature group's share; right bars: KL divergence between the group's "
-        "normalised weights and the uniform distribution (0 = weight spread evenly inside the group)."
-    ))
-    blocks.append(figures.block(select.file("figures/overview.png"), "figures/select/overview.png",
-                                "Share of the transform's magnitude per feature group, all affordances"))
-    for affordance in _sorted_rows(select.file("group_weights.csv")):
-        blocks.append(figures.block(select.file(f"figures/{affordance}.png"), f"figures/select/{affordance}.png",
-                                    f"{display_name(affordance)}: per-group weight and KL to uniform"))
+        "normalised weights and the uniform distribution (0 = weight spread evenly inside the group).")
+    blocks.append(figures.of(select, "figures/overview.png",
+                             "Share of the transform's magnitude per feature group, all affordances"))
+    blocks += _per_affordance_figures(figures, select, _sorted_rows(select.file("group_weights.csv")),
+                                      "per-group weight and KL to uniform")
     return blocks
 
 
 def _association(associate: artifacts.Artifact, figures: _Figures) -> list[doc.Block]:
     notes = associate.manifest.get("notes", {})
-    blocks = [doc.heading("3. Affordance association (Table 2)")]
-    blocks.append(doc.paragraph(
+    blocks = _opening("3. Affordance association (Table 2)",
         "Each affordance's per-split magnitude vectors are treated as samples of a multivariate Gaussian; "
         f"covariance estimator: {notes.get('estimator', 'see manifest')}. "
         "The table lists, for each affordance a, the three affordances b with the smallest KL(P_a || P_b) "
-        "(in parentheses, nats); KL is asymmetric, so b's neighbours need not include a."
-    ))
+        "(in parentheses, nats); KL is asymmetric, so b's neighbours need not include a.")
     blocks.append(doc.table(associate.file("table2.md").read_text(), f"Table 2 (associate artifact {associate.key})"))
     comparison = associate.path / "table2_vs_paper.md"
     if comparison.is_file():
@@ -158,25 +167,21 @@ def _association(associate: artifacts.Artifact, figures: _Figures) -> list[doc.B
             "breadth back. Below, for each: the neighbours shared with the paper's Table 2, how many of the neighbours "
             "the paper's text singles out appear, and how many rows list Spraying."))
         blocks.append(doc.table(robustness.read_text(), "Table 2 under each divergence (associate.divergence picks the table above)"))
-    blocks.append(figures.block(associate.file("kl_heatmap.png"), "figures/associate/kl_heatmap.png",
-                                "KL(P_a || P_b) for every ordered pair (log colour scale); 1-3 mark each row's nearest"))
+    blocks.append(figures.of(associate, "kl_heatmap.png",
+                             "KL(P_a || P_b) for every ordered pair (log colour scale); 1-3 mark each row's nearest"))
     return blocks
 
 
 def _projection(project: artifacts.Artifact, figures: _Figures) -> list[doc.Block]:
     import pandas as pd
 
-    blocks = [doc.heading("4. Feature projection (Fig. 5)")]
-    blocks.append(doc.paragraph(
+    blocks = _opening("4. Feature projection (Fig. 5)",
         "The weights of the point-based groups (gradient and brightness histograms, colour quantisation, FPFH) are "
         "renormalised; each object point's importance is the sum of the weights of the bins/codewords it fell in, "
-        "divided by the maximum over the object: blue = 0, red = maximum, over the dimmed colour image."
-    ))
+        "divided by the maximum over the object: blue = 0, red = maximum, over the dimmed colour image.")
     rendered = pd.read_csv(project.file("rendered.csv")) if (project.path / "rendered.csv").is_file() else None
     affordances = [] if rendered is None else list(dict.fromkeys(rendered["affordance"].astype(str)))
-    for affordance in affordances:
-        blocks.append(figures.block(project.file(f"figures/{affordance}.png"), f"figures/project/{affordance}.png",
-                                    f"{display_name(affordance)}: per-point importance on positive objects"))
+    blocks += _per_affordance_figures(figures, project, affordances, "per-point importance on positive objects")
     if not affordances:
         blocks.append(doc.paragraph("No importance maps were rendered (see the project artifact's manifest)."))
     lift = project.path / "lift.md"
@@ -189,20 +194,19 @@ def _projection(project: artifacts.Artifact, figures: _Figures) -> list[doc.Bloc
             "positive test captures, averaged per capture, then per object; the interval is a percentile bootstrap over "
             "objects. Bold: the whole interval lies above 1."))
         blocks.append(doc.table(lift.read_text(), f"Lift per part-bound affordance (project artifact {project.key})"))
-        blocks.append(figures.block(project.file("figures/lift.png"), "figures/project/lift.png",
-                                    "Lift with its bootstrap interval (log scale; dashed: 1)"))
+        blocks.append(figures.of(project, "figures/lift.png",
+                                 "Lift with its bootstrap interval (log scale; dashed: 1)"))
     return blocks
 
 
 def _seed_stability(seeds: artifacts.Artifact, figures: _Figures) -> list[doc.Block]:
-    blocks = [doc.heading("Seed stability", 3)]
-    blocks.append(doc.paragraph(
+    blocks = _opening("Seed stability",
         "`make paper-tables-seeds` reran synth -> extract -> train -> evaluate with other seeds (a new synthetic dataset "
         "and new splits each); below, the spread of every Table 1 average over those seeds (seeds artifact "
-        f"{seeds.key})."))
+        f"{seeds.key}).", level=3)
     blocks.append(doc.table(seeds.file("spread.md").read_text(), "Table 1 averages over seeds"))
-    blocks.append(figures.block(seeds.file("figures/seed_spread.png"), "figures/seeds/seed_spread.png",
-                                "Average F1 per method and the share of features kept, one dot per seed; stars: the paper"))
+    blocks.append(figures.of(seeds, "figures/seed_spread.png",
+                             "Average F1 per method and the share of features kept, one dot per seed; stars: the paper"))
     return blocks
 
 
@@ -225,13 +229,12 @@ def _checklist(inputs: dict, seeds: artifacts.Artifact | None) -> list[doc.Block
               checks.group_emphasis(group_weights, "stirring", ["dimensions", "elongation"],
                                     "the object's dimensions and elongation (on par with the shape features)"),
               *(checks.part_lift(lift, a) for a in ("handle_grasping", "cutting", "loop_grasping"))]
-    blocks = [doc.heading("Claims checklist")]
-    blocks.append(doc.paragraph(
+    blocks = _opening("Claims checklist",
         "Each claim of the paper, measured on this run's synthetic data. holds: the measurement agrees and its test "
         "supports it; not supported: the estimate agrees but not significantly; does not hold: it contradicts the claim; "
         f"not measured: its input is missing. Tests at alpha = {alpha}; 'about 37 %' is taken as within "
         f"{checks.KEPT_TOLERANCE_POINTS:.0f} points. A group emphasis holds when the affordance's share of that group is above the "
-        "mean share over affordances and ranks in the top quarter (at least top 3)."))
+        "mean share over affordances and ranks in the top quarter (at least top 3).")
     blocks.append(doc.table(checks.checklist_markdown(claims), "The paper's claims on the synthetic data"))
     return blocks
 
@@ -267,9 +270,9 @@ def _transfer(transfer: artifacts.Artifact | None, figures: _Figures) -> list[do
         "(always positive; a coin at the real share of positives) score AUC 0.5."))
     blocks.append(doc.table(transfer.file("transfer.md").read_text(),
                             f"Synthetic to real (transfer artifact {transfer.key})"))
-    blocks.append(figures.block(transfer.file("figures/transfer.png"), "figures/transfer/transfer.png",
-                                "Per affordance: ROC AUC of each method's score on the real captures (top) and F1 "
-                                "beside always answering yes (bottom)"))
+    blocks.append(figures.of(transfer, "figures/transfer.png",
+                             "Per affordance: ROC AUC of each method's score on the real captures (top) and F1 "
+                             "beside always answering yes (bottom)"))
     blocks.append(doc.heading("Across objects", 3))
     blocks.append(doc.paragraph(
         "Every view of an object shares its labels, so generality is judged per object: F1 (accuracy %) over each "
@@ -280,8 +283,8 @@ def _transfer(transfer: artifacts.Artifact | None, figures: _Figures) -> list[do
         "ROC AUC of an L2 logistic regression telling synthetic from real captures from one feature group at a "
         "time (object-grouped 5-fold CV): 0.5 means the group looks the same in both, 1.0 that it gives every "
         "capture's origin away."))
-    blocks.append(figures.block(transfer.file("figures/domain_shift.png"), "figures/transfer/domain_shift.png",
-                                "Synthetic vs real, one feature group at a time"))
+    blocks.append(figures.of(transfer, "figures/domain_shift.png",
+                             "Synthetic vs real, one feature group at a time"))
     return blocks
 
 

@@ -1,4 +1,5 @@
-"""Fixtures the stage tests share."""
+"""Fixtures the stage tests share; puts this folder on sys.path, so test modules import the fakes
+(``_analysis_fakes``, ``_evaluation_fakes``) directly."""
 
 from __future__ import annotations
 

@@ -2,14 +2,10 @@
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import numpy as np
 import pandas as pd
 import pytest
 
-sys.path.insert(0, str(Path(__file__).parent))
 import _analysis_fakes as fakes  # noqa: E402
 
 from affordlearn.errors import AffordlearnError  # noqa: E402

@@ -8,14 +8,12 @@ object) get Table 1 rows with numbers; the rest are rows that say why not.
 from __future__ import annotations
 
 import csv
-import sys
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _evaluation_fakes as fakes  # noqa: E402
 
 SHARED = Path(__file__).resolve().parents[2].parent / "shared"

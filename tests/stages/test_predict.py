@@ -1,14 +1,12 @@
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _evaluation_fakes as fakes  # noqa: E402
 
 from affordlearn import artifacts  # noqa: E402

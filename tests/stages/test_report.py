@@ -5,11 +5,9 @@ from __future__ import annotations
 import base64
 import re
 import sys
-from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).parent))
 import _analysis_fakes as fakes  # noqa: E402
 
 from affordlearn.errors import AffordlearnError  # noqa: E402

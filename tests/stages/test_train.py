@@ -8,7 +8,6 @@ import numpy as np
 import pandas as pd
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _evaluation_fakes as fakes  # noqa: E402
 
 from affordlearn import artifacts  # noqa: E402
