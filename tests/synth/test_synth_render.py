@@ -108,3 +108,21 @@ def test_part_labels_name_the_hit_part_and_follow_the_depth_shift():
     assert seen == {"blade", "handle"}
     np.testing.assert_array_equal(out["part"][2:, 3:], labels[:-2, :-3])
     assert (out["part"][:2] == -1).all()
+
+
+def test_cloth_probability_sets_the_share_of_views_on_a_cloth():
+    from affordlearn.synth.render import ViewRanges, sample_view
+
+    inst = C.sample_instance("Mug", np.random.default_rng(0))
+
+    def surfaces(p, n=60):
+        rng = np.random.default_rng(3)
+        return [sample_view(inst, rng, ViewRanges(cloth_probability=p)).surface for _ in range(n)]
+
+    assert set(surfaces(1.0)) == {"cloth"}
+    assert "cloth" not in surfaces(0.0) and len(set(surfaces(0.0))) == 4
+    share = np.mean([s == "cloth" for s in surfaces(0.6, 300)])
+    assert 0.5 < share < 0.7
+    # None keeps the five surfaces alike, drawn exactly as before the option existed
+    rng_a, rng_b = np.random.default_rng(5), np.random.default_rng(5)
+    assert sample_view(inst, rng_a, ViewRanges()) == sample_view(inst, rng_b, ViewRanges(cloth_probability=None))
