@@ -22,7 +22,7 @@ from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from affordlearn.learn._objective import TripletProblem, column_norms
+from affordlearn.learn._objective import TripletProblem, column_norms, resolve_impostors
 from affordlearn.learn._solver import (
     cold_start,
     lam_max_at_start,
@@ -190,6 +190,7 @@ class _BaseLMCA(BaseEstimator):
         "tol": [Interval(Real, 0, None, closed="left")],
         "init": [StrOptions({"pca", "random"}), np.ndarray],
         "warm_start": ["boolean"],
+        "impostors": [StrOptions({"auto", "all"}), Interval(Integral, 1, None, closed="left")],
         "random_state": ["random_state"],
     }
 
@@ -203,6 +204,7 @@ class _BaseLMCA(BaseEstimator):
         tol=1e-5,
         init="pca",
         warm_start=False,
+        impostors="auto",
         random_state=None,
     ):
         self.n_components = n_components
@@ -213,6 +215,7 @@ class _BaseLMCA(BaseEstimator):
         self.tol = tol
         self.init = init
         self.warm_start = warm_start
+        self.impostors = impostors
         self.random_state = random_state
 
     def _fit_components(self, X, y):
@@ -223,7 +226,8 @@ class _BaseLMCA(BaseEstimator):
         check_not_constant(X)
         X_sorted, y_sorted = sort_by_class(X, y_index)
         with single_blas_thread():
-            problem = TripletProblem(X_sorted, y_sorted, n_neighbors)
+            problem = TripletProblem(X_sorted, y_sorted, n_neighbors,
+                                     resolve_impostors(self.impostors, X.shape[0]))
             direction = self._initial_direction(X_sorted, n_components)
             if self.lam == "auto":
                 pca = direction if direction is not None else pca_components(X_sorted,
@@ -332,6 +336,13 @@ class LMCA(ClassNamePrefixFeaturesOutMixin, TransformerMixin, _BaseLMCA):
         objective along their ray; an array is used as given.
     warm_start : bool, default=False
         Start from the previous ``components_`` when refitting.
+    impostors : "auto", "all" or int, default="auto"
+        Which impostors the push term sums over. "all": every differently-labelled
+        point (exact; time and memory per iteration ~N^2). An int m: an active set of
+        each point's at most m nearest differently-labelled points in the current map
+        that lie within twice its margin, recomputed every 10 iterations and at
+        convergence, as large-scale LMNN does (time and memory ~N m). "auto": "all"
+        up to ``EXACT_MAX_SAMPLES`` (2000) samples, else m = ``ACTIVE_IMPOSTORS`` (20).
     random_state : int, RandomState instance or None, default=None
         Used only by ``init="random"``.
 
@@ -394,6 +405,7 @@ class LMCA(ClassNamePrefixFeaturesOutMixin, TransformerMixin, _BaseLMCA):
         tol=1e-5,
         init="pca",
         warm_start=False,
+        impostors="auto",
         random_state=None,
     ):
         super().__init__(
@@ -405,6 +417,7 @@ class LMCA(ClassNamePrefixFeaturesOutMixin, TransformerMixin, _BaseLMCA):
             tol=tol,
             init=init,
             warm_start=warm_start,
+            impostors=impostors,
             random_state=random_state,
         )
 
@@ -489,6 +502,7 @@ class LMCAClassifier(ClassifierMixin, _BaseLMCA):
         tol=1e-5,
         init="pca",
         warm_start=False,
+        impostors="auto",
         random_state=None,
     ):
         super().__init__(
@@ -500,6 +514,7 @@ class LMCAClassifier(ClassifierMixin, _BaseLMCA):
             tol=tol,
             init=init,
             warm_start=warm_start,
+            impostors=impostors,
             random_state=random_state,
         )
 

@@ -121,10 +121,34 @@ def target_neighbors(X, y, n_neighbors):
             raise ValueError(f"a class has fewer than n_neighbors + 1 = {n_neighbors + 1} members")
         block = X[members]
         sq_norms = np.einsum("ij,ij->i", block, block)
-        dist = sq_norms[:, None] + sq_norms[None, :] - 2.0 * (block @ block.T)
-        np.fill_diagonal(dist, np.inf)
-        targets[members] = members[_k_smallest_per_row(dist, n_neighbors)]
+        if members.size * members.size <= _DISTANCE_BLOCK:
+            dist = sq_norms[:, None] + sq_norms[None, :] - 2.0 * (block @ block.T)
+            np.fill_diagonal(dist, np.inf)
+            targets[members] = members[_k_smallest_per_row(dist, n_neighbors)]
+            continue
+        # a large class: rows in blocks of about _ROW_BLOCK distances, so that memory stays
+        # linear in N (a class of 25 000 would need a 5 GB matrix at once); in place, as
+        # the temporaries of the expression above would be several such blocks
+        rows_per_block = max(1, _ROW_BLOCK // members.size)
+        block32 = block.astype(np.float32)
+        for first in range(0, members.size, rows_per_block):
+            rows = np.arange(first, min(first + rows_per_block, members.size))
+            # in single precision: the product is most of a large fit's set-up (8.5e11 flops
+            # for a class of 42 500), and the targets only need the order of the distances
+            dist = (block32[rows] @ block32.T).astype(float)
+            dist *= -2.0
+            dist += sq_norms[rows, None]
+            dist += sq_norms[None, :]
+            dist[np.arange(rows.size), rows] = np.inf
+            targets[members[rows]] = members[_k_smallest_per_row(dist, n_neighbors)]
     return targets
+
+
+# Largest number of distances target_neighbors computes at once (128 MB): every class of up
+# to 4096 members in one block, as before blocks existed, so small fits are unchanged.
+_DISTANCE_BLOCK = 1 << 24
+# Distances per block of rows for larger classes (32 MB).
+_ROW_BLOCK = 1 << 22
 
 
 @njit(cache=True)
@@ -157,6 +181,45 @@ def _k_smallest_per_row(dist, k):
     return nearest
 
 
+#: Up to this many samples the push term runs over every (point, impostor) pair: exact, and
+#: at these sizes faster than keeping an active set. Above it, ``impostors="auto"`` keeps an
+#: active set of :data:`ACTIVE_IMPOSTORS` per point. The all-pairs pass costs N^2 per
+#: iteration (0.33 s per fit at N = 1 000, D = 234; 7.5 s at 8 000).
+EXACT_MAX_SAMPLES = 2000
+#: Size of each point's active set under ``impostors="auto"`` above EXACT_MAX_SAMPLES.
+ACTIVE_IMPOSTORS = 20
+#: Where classes overlap in the map, a point can have far more impostors inside its margin
+#: than its active set holds. The rest is estimated from a systematic sample of about this
+#: many points of the other classes per point: every s-th point of each other class from a
+#: per-point offset (s = ceil(points of other classes / IMPOSTOR_SAMPLE); s = 1, all of
+#: them, for small N). Each sampled point outside the active set stands for
+#: ``(N_b - active in b) / (sampled in b - active and sampled in b)`` of class b's points
+#: outside it. Where the active set holds every impostor inside the margin, the sampled
+#: ones outside it have a zero hinge and the objective is exact. The offsets differ from
+#: point to point, so that the sampling errors of the points average out instead of
+#: pulling every point towards the same few sampled positions.
+IMPOSTOR_SAMPLE = 128
+#: The active set of point i holds its nearest differently-labelled points (at most
+#: ``n_impostors``) whose squared distance in the current map is below this factor times
+#: i's largest target threshold ``max_j ||z_i - z_j||^2 + 1``. Farther ones have a zero
+#: hinge by a wide margin and stay so until the next refresh; a factor above 1 leaves room
+#: for the map to move between refreshes.
+ACTIVE_RADIUS_FACTOR = 2.0
+
+
+def resolve_impostors(impostors, n_samples):
+    """``impostors`` ("auto", "all" or an int >= 1) -> None (all pairs) or the active-set size."""
+    if isinstance(impostors, str):
+        if impostors == "all":
+            return None
+        if impostors == "auto":
+            return None if n_samples <= EXACT_MAX_SAMPLES else ACTIVE_IMPOSTORS
+        raise ValueError(f"impostors must be 'auto', 'all' or an int >= 1, got {impostors!r}")
+    if int(impostors) != impostors or impostors < 1:
+        raise ValueError(f"impostors must be 'auto', 'all' or an int >= 1, got {impostors!r}")
+    return int(impostors)
+
+
 class TripletProblem:
     """Fixed structure of the LMCA-R objective for one training set.
 
@@ -164,7 +227,14 @@ class TripletProblem:
     class boundaries (samples must be sorted by class, so that the impostor
     candidates of a point are contiguous ranges). The objective and the N x d
     matrix ``G Z`` come from one compiled pass over the (point, impostor) pairs
-    (:func:`_objective_kernel`).
+    (:func:`_objective_kernel`, or :func:`_active_set_kernel`).
+
+    With ``n_impostors`` set, the push term runs over an active set instead of all
+    pairs: for every point its nearest differently-labelled points in a given map
+    (:meth:`refresh`), as large-scale LMNN does (Weinberger and Saul 2008). The
+    objective is then the exact one restricted to those pairs, and equals it
+    whenever the set holds every impostor with a non-zero hinge. Time and memory
+    per evaluation are linear in N.
 
     Parameters
     ----------
@@ -175,42 +245,242 @@ class TripletProblem:
         `n_neighbors` members.
     n_neighbors : int
         Number of target neighbours k.
+    n_impostors : int or None, default=None
+        Active-set size per point; None: all pairs (exact).
     """
 
-    def __init__(self, X, y, n_neighbors):
+    def __init__(self, X, y, n_neighbors, n_impostors=None):
         y = np.asarray(y)
         if np.any(np.diff(y) < 0):
             raise ValueError("TripletProblem needs samples sorted by class")
         n_samples = y.shape[0]
         self.n_samples = n_samples
         self.n_neighbors = n_neighbors
+        self.n_impostors = n_impostors
         self.targets = np.ascontiguousarray(target_neighbors(X, y, n_neighbors), dtype=np.int64)
         _, starts, counts = np.unique(y, return_index=True, return_counts=True)
         self.weights = np.repeat(n_samples / counts, counts).astype(float)
         self.class_bounds = np.append(starts, n_samples).astype(np.int64)
         self.row_class = np.repeat(np.arange(counts.size), counts).astype(np.int64)
+        # The (point, impostor) pairs of the push term in CSR form: those of i are
+        # impostor_index[ptr[i]:ptr[i + 1]], each with its weight impostor_weight (1 in the
+        # active set, the sample's weight outside it). An empty ptr means all pairs.
+        self.impostor_ptr = np.zeros(0, dtype=np.int64)
+        self.impostor_index = np.zeros(0, dtype=np.int64)
+        self.impostor_weight = np.zeros(0)
+        self._active_ptr = self._active_index = None
 
-    def value(self, Z, c):
-        """Smooth part of the objective (pull + c * push) at projection `Z` (N x d)."""
-        return _objective_kernel(
-            np.ascontiguousarray(Z, dtype=float), self.targets, self.weights,
-            self.class_bounds, self.row_class, float(c), False, _EMPTY_GZ,
-        )
+    @property
+    def push_degree(self):
+        """Most impostor pairs a point takes part in, for the step-size bound."""
+        return self.n_samples if self.n_impostors is None else 2 * self.n_impostors
 
-    def value_and_gz(self, Z, c):
+    def refresh(self, Z):
+        """Recompute the active set in the map `Z` (N x d); returns whether it changed.
+
+        A no-op (False) for the all-pairs objective.
+        """
+        if self.n_impostors is None:
+            return False
+        ptr, index = active_impostors(Z, self.targets, self.class_bounds, self.n_impostors)
+        changed = not (np.array_equal(ptr, self._active_ptr)
+                       and np.array_equal(index, self._active_index))
+        if changed or self.impostor_ptr.size == 0:
+            self._active_ptr, self._active_index = ptr, index
+            self.impostor_ptr, self.impostor_index, self.impostor_weight = _with_sample(
+                ptr, index, self.row_class, self.class_bounds, IMPOSTOR_SAMPLE)
+        return changed
+
+    def value(self, Z, c, refresh=False):
+        """Smooth part of the objective (pull + c * push) at projection `Z` (N x d).
+
+        With `refresh`, the active set (if any) is first recomputed at `Z`.
+        """
+        Z = np.ascontiguousarray(Z, dtype=float)
+        return self._kernel(Z, float(c), refresh, False, _EMPTY_GZ)
+
+    def value_and_gz(self, Z, c, refresh=False):
         """Smooth part of the objective and ``G @ Z`` (N x d).
 
-        The gradient with respect to L is ``2 * (G @ Z).T @ X``.
+        The gradient with respect to L is ``2 * (G @ Z).T @ X``. With `refresh`, the
+        active set (if any) is first recomputed at `Z`.
         """
         Z = np.ascontiguousarray(Z, dtype=float)
         gz = np.zeros_like(Z)
-        value = _objective_kernel(
-            Z, self.targets, self.weights, self.class_bounds, self.row_class, float(c), True, gz
-        )
-        return value, gz
+        return self._kernel(Z, float(c), refresh, True, gz), gz
+
+    def _kernel(self, Z, c, refresh, want_grad, gz):
+        # The two compiled kernels are called from here and from the solver's iteration
+        # directly: behind one compiled dispatcher LLVM inlined the all-pairs kernel
+        # differently, and fits moved in the last bits.
+        if self.n_impostors is None:
+            return _objective_kernel(Z, self.targets, self.weights, self.class_bounds,
+                                     self.row_class, c, want_grad, gz)
+        if refresh or self.impostor_ptr.size == 0:
+            self.refresh(Z)
+        return _active_set_kernel(Z, self.targets, self.weights, self.impostor_ptr,
+                                  self.impostor_index, self.impostor_weight, c, want_grad, gz)
 
 
 _EMPTY_GZ = np.zeros((0, 0))
+
+
+def active_impostors(Z, targets, class_bounds, n_impostors):
+    """The active set of every point in the map `Z`, in CSR form ``(ptr, index)``.
+
+    For point i: its at most `n_impostors` nearest points of other classes whose squared
+    distance is below ``ACTIVE_RADIUS_FACTOR * (max_j ||z_i - z_j||^2 + 1)`` (j its
+    targets), nearest first. One k-d tree per class over the points of the other classes
+    (the map has d dimensions, 3 by default), queried on one thread: time ~N log N, memory
+    ~N * n_impostors, and the same result whatever the thread count.
+    """
+    from scipy.spatial import cKDTree
+
+    Z = np.ascontiguousarray(Z, dtype=float)
+    n = Z.shape[0]
+    target_sq = np.einsum("imd,imd->im", Z[:, None, :] - Z[targets], Z[:, None, :] - Z[targets])
+    radius_sq = ACTIVE_RADIUS_FACTOR * (target_sq.max(axis=1) + 1.0)
+    counts = np.zeros(n, dtype=np.int64)
+    found = []
+    for b in range(class_bounds.size - 1):
+        start, stop = int(class_bounds[b]), int(class_bounds[b + 1])
+        others = np.concatenate([np.arange(start), np.arange(stop, n)])
+        k = min(n_impostors, others.size)
+        tree = cKDTree(Z[others])
+        dist, nearest = tree.query(Z[start:stop], k=k, workers=1,
+                                   distance_upper_bound=float(np.sqrt(radius_sq[start:stop].max())))
+        dist, nearest = dist.reshape(stop - start, k), nearest.reshape(stop - start, k)
+        keep = dist * dist < radius_sq[start:stop, None]  # also drops the misses (inf)
+        counts[start:stop] = keep.sum(axis=1)
+        found.append(others[nearest[keep]])  # row-major: by point, nearest first
+    ptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(counts, out=ptr[1:])
+    return ptr, np.concatenate(found).astype(np.int64)
+
+
+@njit(cache=True)
+def _with_sample(active_ptr, active_index, row_class, class_bounds, sample_size):
+    """The pairs of the push term: each point's active set, then its systematic sample of
+    the other classes outside it, each weighted by the share of its class it stands for
+    (see :data:`IMPOSTOR_SAMPLE`)."""
+    n = active_ptr.shape[0] - 1
+    n_classes = class_bounds.shape[0] - 1
+    active_of = np.full(n, -1, dtype=np.int64)  # active_of[l] == i: l in i's active set
+    in_active = np.zeros(n_classes, dtype=np.int64)
+    sampled_active = np.zeros(n_classes, dtype=np.int64)
+    strides = np.empty(n_classes, dtype=np.int64)
+    for b in range(n_classes):
+        others = n - (class_bounds[b + 1] - class_bounds[b])
+        strides[b] = max(1, (others + sample_size - 1) // sample_size)
+    capacity = active_index.shape[0]
+    for i in range(n):
+        b = row_class[i]
+        capacity += (n - (class_bounds[b + 1] - class_bounds[b])) // strides[b] + n_classes
+    ptr = np.zeros(n + 1, dtype=np.int64)
+    index = np.empty(capacity, dtype=np.int64)
+    weight = np.empty(capacity)
+    count = 0
+    for i in range(n):
+        stride = strides[row_class[i]]
+        offset = (i * 2654435761) % stride  # Knuth's multiplicative hash: offsets spread out
+        in_active[:] = 0
+        sampled_active[:] = 0
+        for p in range(active_ptr[i], active_ptr[i + 1]):
+            l = active_index[p]
+            b = row_class[l]
+            active_of[l] = i
+            in_active[b] += 1
+            if (l - class_bounds[b]) % stride == offset:
+                sampled_active[b] += 1
+            index[count] = l
+            weight[count] = 1.0
+            count += 1
+        for b in range(n_classes):
+            if b == row_class[i]:
+                continue
+            size = class_bounds[b + 1] - class_bounds[b]
+            n_sampled = (size - offset + stride - 1) // stride if offset < size else 0
+            if n_sampled - sampled_active[b] <= 0:
+                continue
+            share = (size - in_active[b]) / (n_sampled - sampled_active[b])
+            for l in range(class_bounds[b] + offset, class_bounds[b + 1], stride):
+                if active_of[l] == i:
+                    continue
+                index[count] = l
+                weight[count] = share
+                count += 1
+        ptr[i + 1] = count
+    return ptr, index[:count].copy(), weight[:count].copy()
+
+
+@njit(cache=True, fastmath=True)
+def _active_set_kernel(Z, targets, weights, impostor_ptr, impostor_index, impostor_weight, c,
+                       want_grad, gz):
+    """:func:`_objective_kernel` with the push term over the listed (point, impostor) pairs:
+    pair p = (i, l) contributes ``v_p w_i sum_j h(||z_i - z_j||^2 + 1 - ||z_i - z_l||^2)``
+    (v_p its ``impostor_weight``).
+    """
+    n, d = Z.shape
+    k = targets.shape[1]
+    threshold = np.empty((n, k))
+    target_coef = np.zeros((n, k))
+    pull = 0.0
+    for i in range(n):
+        for m in range(k):
+            j = targets[i, m]
+            dist = 0.0
+            for a in range(d):
+                diff = Z[i, a] - Z[j, a]
+                dist += diff * diff
+            pull += weights[i] * dist
+            threshold[i, m] = dist + 1.0
+    push = 0.0
+    if c != 0.0:
+        slopes_m = np.empty(k)  # sum over i's impostors of v_p h'(margin_m), per target m
+        for i in range(n):
+            w_i = weights[i]
+            # beyond the farthest target's threshold every hinge of the pair is zero: most
+            # of the sampled pairs, skipped after their distance
+            reach = threshold[i, 0]
+            for m in range(1, k):
+                reach = max(reach, threshold[i, m])
+            slopes_m[:] = 0.0
+            loss = 0.0
+            for p in range(impostor_ptr[i], impostor_ptr[i + 1]):
+                l = impostor_index[p]
+                dist = 0.0
+                for a in range(d):
+                    diff = Z[i, a] - Z[l, a]
+                    dist += diff * diff
+                if dist >= reach:
+                    continue
+                v = impostor_weight[p]
+                slopes = 0.0
+                for m in range(k):
+                    margin = threshold[i, m] - dist
+                    slope = min(max(margin, 0.0), 1.0)
+                    loss += v * slope * (margin - 0.5 * slope)
+                    slopes += slope
+                    slopes_m[m] += v * slope
+                if want_grad:
+                    coef = -c * w_i * v * slopes
+                    for a in range(d):
+                        g = coef * (Z[i, a] - Z[l, a])
+                        gz[i, a] += g
+                        gz[l, a] -= g
+            push += w_i * loss
+            for m in range(k):
+                target_coef[i, m] = c * w_i * slopes_m[m]
+    if want_grad:
+        for i in range(n):
+            for m in range(k):
+                j = targets[i, m]
+                coef = weights[i] + target_coef[i, m]
+                for a in range(d):
+                    g = coef * (Z[i, a] - Z[j, a])
+                    gz[i, a] += g
+                    gz[j, a] -= g
+    return pull + c * push
 
 
 @njit(cache=True, fastmath=True)
@@ -373,5 +643,6 @@ def lmca_objective(X, y, L, *, c, lam, n_neighbors, problem=None):
         order = np.argsort(y, kind="stable")
         X, y = X[order], np.asarray(y)[order]
         problem = TripletProblem(X, y, n_neighbors)
+    # the active set (if the problem has one) is the one it holds; its first use sets it at L
     value, gz = problem.value_and_gz(X @ L.T, c)
     return value + lam * penalty(L), 2.0 * gz.T @ X

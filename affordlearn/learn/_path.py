@@ -7,7 +7,7 @@ from joblib import Parallel, delayed
 from sklearn.base import BaseEstimator, ClassifierMixin, TransformerMixin, _fit_context
 from sklearn.metrics import check_scoring
 from sklearn.model_selection import StratifiedKFold, check_cv
-from sklearn.utils._param_validation import Interval
+from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted, check_X_y, validate_data
 
 from affordlearn.learn._lmca import (
@@ -19,7 +19,7 @@ from affordlearn.learn._lmca import (
     label_text,
     sort_by_class,
 )
-from affordlearn.learn._objective import TripletProblem, column_norms
+from affordlearn.learn._objective import TripletProblem, column_norms, resolve_impostors
 from affordlearn.learn._solver import (
     cold_start,
     lam_max_at_start,
@@ -48,6 +48,7 @@ def lmca_path(
     max_iter=300,
     tol=1e-5,
     init_components=None,
+    impostors="auto",
 ):
     """LMCA-R solutions along a warm-started path over lambda.
 
@@ -65,6 +66,8 @@ def lmca_path(
         As in :class:`LMCA`.
     init_components : ndarray of shape (n_components, n_features), optional
         Start of the path; default: the scaled PCA projection.
+    impostors : "auto", "all" or int, default="auto"
+        As in :class:`LMCA`.
 
     Returns
     -------
@@ -78,7 +81,8 @@ def lmca_path(
     check_not_constant(X)
     X_sorted, y_sorted = sort_by_class(X, y_index)
     with single_blas_thread():
-        problem = TripletProblem(X_sorted, y_sorted, n_neighbors)
+        problem = TripletProblem(X_sorted, y_sorted, n_neighbors,
+                                 resolve_impostors(impostors, X.shape[0]))
         cold = init_components is None
         if cold:
             direction = pca_components(X_sorted, n_components)
@@ -115,7 +119,7 @@ def f1_score_index(y_true, y_pred, n_classes):
     return float(np.mean(scores))
 
 
-def lmca_lam_max(X, y, *, c=1.0, n_components=3, n_neighbors=3):
+def lmca_lam_max(X, y, *, c=1.0, n_components=3, n_neighbors=3, impostors="auto"):
     """The smallest lambda at which LMCA-R zeroes every column at its start point.
 
     LMCA-R's counterpart of Lasso's ``alpha_max``: the largest column norm of the
@@ -131,7 +135,7 @@ def lmca_lam_max(X, y, *, c=1.0, n_components=3, n_neighbors=3):
         Class labels.
     c : float, default=1.0
         Push weight.
-    n_components, n_neighbors
+    n_components, n_neighbors, impostors
         As in :class:`LMCA`.
 
     Returns
@@ -144,7 +148,8 @@ def lmca_lam_max(X, y, *, c=1.0, n_components=3, n_neighbors=3):
     check_not_constant(X)
     X_sorted, y_sorted = sort_by_class(X, y_index)
     with single_blas_thread():
-        problem = TripletProblem(X_sorted, y_sorted, n_neighbors)
+        problem = TripletProblem(X_sorted, y_sorted, n_neighbors,
+                                 resolve_impostors(impostors, X.shape[0]))
         direction = pca_components(X_sorted, n_components)
         return lam_max_at_start(X_sorted, problem, direction, c=float(c))
 
@@ -171,11 +176,12 @@ def fitted_classifier(components, X_train, y_train_index, classes, n_neighbors):
 
 
 def _score_path(X_train, y_train, X_test, y_test, c, lams, n_components, n_neighbors,
-                max_iter, tol, classes, scorer):
+                max_iter, tol, classes, scorer, impostors):
     """Scores and kept shares of one fold's warm-started path over `lams` (ascending) at `c`."""
     with single_blas_thread():
         X_sorted, y_sorted = sort_by_class(X_train, y_train)
-        problem = TripletProblem(X_sorted, y_sorted, n_neighbors)
+        problem = TripletProblem(X_sorted, y_sorted, n_neighbors,
+                                 resolve_impostors(impostors, X_sorted.shape[0]))
         direction = pca_components(X_sorted, n_components)
         start = cold_start(X_sorted, problem, direction, c=c, lam=lams[0])
         path = solve_path(X_sorted, problem, start, c=c, lams=lams, max_iter=max_iter, tol=tol,
@@ -240,7 +246,7 @@ class LMCACV(TransformerMixin, ClassifierMixin, BaseEstimator):
         False, the choice is made but nothing is refitted (no predict / transform).
     n_jobs : int or None, default=None
         Parallel (fold, c) paths via joblib; None means 1.
-    n_components, n_neighbors, max_iter, tol
+    n_components, n_neighbors, max_iter, tol, impostors
         As in :class:`LMCA`; ``max_iter`` bounds the refit.
     cv_max_iter : int or None, default=30
         Iterations per solve of the cross-validation paths (None: ``max_iter``).
@@ -291,6 +297,7 @@ class LMCACV(TransformerMixin, ClassifierMixin, BaseEstimator):
         "max_iter": [Interval(Integral, 1, None, closed="left")],
         "cv_max_iter": [Interval(Integral, 1, None, closed="left"), None],
         "tol": [Interval(Real, 0, None, closed="left")],
+        "impostors": [StrOptions({"auto", "all"}), Interval(Integral, 1, None, closed="left")],
         "random_state": ["random_state"],
     }
 
@@ -309,6 +316,7 @@ class LMCACV(TransformerMixin, ClassifierMixin, BaseEstimator):
         max_iter=100,
         cv_max_iter=30,
         tol=1e-5,
+        impostors="auto",
         random_state=None,
     ):
         self.cs = cs
@@ -324,6 +332,7 @@ class LMCACV(TransformerMixin, ClassifierMixin, BaseEstimator):
         self.max_iter = max_iter
         self.cv_max_iter = cv_max_iter
         self.tol = tol
+        self.impostors = impostors
         self.random_state = random_state
 
     @_fit_context(prefer_skip_nested_validation=True)
@@ -374,7 +383,7 @@ class LMCACV(TransformerMixin, ClassifierMixin, BaseEstimator):
                 X[folds[number][0]], y_index[folds[number][0]],
                 X[folds[number][1]], y_index[folds[number][1]],
                 float(cs[c_index]), self.lams_[c_index, order[c_index]], n_components,
-                self.n_neighbors, budget, self.tol, classes, scorer,
+                self.n_neighbors, budget, self.tol, classes, scorer, self.impostors,
             )
             for number, c_index in jobs
         )
@@ -402,6 +411,7 @@ class LMCACV(TransformerMixin, ClassifierMixin, BaseEstimator):
             self.best_estimator_ = LMCAClassifier(
                 n_components=n_components, n_neighbors=self.n_neighbors, c=self.best_c_,
                 lam=self.best_lam_, max_iter=self.max_iter, tol=self.tol,
+                impostors=self.impostors,
             ).fit(X, y)
         return self
 
@@ -416,7 +426,8 @@ class LMCACV(TransformerMixin, ClassifierMixin, BaseEstimator):
             return np.full(cs.size, np.nan), np.tile(lams, (cs.size, 1))
         X_sorted, y_sorted = sort_by_class(X, y_index)
         with single_blas_thread():
-            problem = TripletProblem(X_sorted, y_sorted, self.n_neighbors)
+            problem = TripletProblem(X_sorted, y_sorted, self.n_neighbors,
+                                     resolve_impostors(self.impostors, X_sorted.shape[0]))
             direction = pca_components(X_sorted, n_components)
             lam_max = np.array([lam_max_at_start(X_sorted, problem, direction, c=float(c))
                                 for c in cs])

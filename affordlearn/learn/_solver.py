@@ -11,7 +11,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from affordlearn.learn._objective import _objective_kernel, column_norms, njit, penalty
+from affordlearn.learn._objective import (
+    _active_set_kernel,
+    _objective_kernel,
+    column_norms,
+    njit,
+    penalty,
+)
 
 # Backtracking: shrink the step by this factor until the quadratic upper bound holds;
 # after an accepted step, try a slightly longer one next time (the local curvature
@@ -19,6 +25,9 @@ from affordlearn.learn._objective import _objective_kernel, column_norms, njit, 
 _STEP_SHRINK = 0.5
 _STEP_GROW = 1.2
 _MAX_BACKTRACKS = 60
+# With an active set of impostors, it is recomputed in the current map every this many
+# accepted iterations, and once more at convergence (which stands only if the set is unchanged).
+ACTIVE_SET_REFRESH = 10
 
 
 @dataclass
@@ -37,12 +46,13 @@ def initial_step(X, problem, c):
 
     Near L = 0 the smooth part is the quadratic ``tr(L X^T G X L^T)`` with G the
     Laplacian of pull weights ``w_i`` and push weights ``c w_i`` (every impostor
-    active), so ``||X||_2^2 * max degree`` bounds its curvature; backtracking
-    corrects it later, and the step grows when the bound is pessimistic.
+    active: all N, or the active set's), so ``||X||_2^2 * max degree`` bounds its
+    curvature; backtracking corrects it later, and the step grows when the bound
+    is pessimistic.
     """
     x_norm_sq = _spectral_norm_sq(X)
     n_neighbors = problem.n_neighbors
-    degree = problem.weights * n_neighbors * (1.0 + c * problem.n_samples)
+    degree = problem.weights * n_neighbors * (1.0 + c * problem.push_degree)
     return 1.0 / (4.0 * x_norm_sq * float(degree.max()) + 1e-12)
 
 
@@ -91,10 +101,7 @@ def minimize_lmca(X, problem, L0, *, c, lam, max_iter, tol, step=None):
         step = initial_step(X, problem, c)
     components, objective, n_iter, step, converged = _fista(
         np.ascontiguousarray(X, dtype=float),
-        problem.targets,
-        problem.weights,
-        problem.class_bounds,
-        problem.row_class,
+        problem,
         np.array(L0, dtype=float, order="C", copy=True),
         float(c),
         float(lam),
@@ -185,7 +192,8 @@ def _project_kept(XT, L, kept, n_kept, ZT, Z):
 
 @njit(cache=True)
 def _fista_iteration(L, L_prev, Z, Z_prev, beta, step, lam, X, XT, Y, ZY, gz, gradY,
-                     L_new, Z_new, ZT, kept, targets, weights, class_bounds, row_class, c):
+                     L_new, Z_new, ZT, kept, targets, weights, class_bounds, row_class,
+                     impostor_ptr, impostor_index, impostor_weight, c):
     """One FISTA iteration up to the accepted step; the caller updates the iterates.
 
     Extrapolates Y = L + beta (L - L_prev) (and, by linearity, ZY = X Y^T from Z
@@ -207,7 +215,13 @@ def _fista_iteration(L, L_prev, Z, Z_prev, beta, step, lam, X, XT, Y, ZY, gz, gr
         for col in range(Z.shape[1]):
             ZY[row, col] = Z[row, col] + beta * (Z[row, col] - Z_prev[row, col])
             gz[row, col] = 0.0
-    f_Y = _objective_kernel(ZY, targets, weights, class_bounds, row_class, c, True, gz)
+    # the two kernels called directly (see TripletProblem._kernel)
+    all_pairs = impostor_ptr.shape[0] == 0
+    if all_pairs:
+        f_Y = _objective_kernel(ZY, targets, weights, class_bounds, row_class, c, True, gz)
+    else:
+        f_Y = _active_set_kernel(ZY, targets, weights, impostor_ptr, impostor_index,
+                                 impostor_weight, c, True, gz)
     for row in range(Z.shape[0]):
         for col in range(Z.shape[1]):
             gz[row, col] *= 2.0
@@ -222,7 +236,12 @@ def _fista_iteration(L, L_prev, Z, Z_prev, beta, step, lam, X, XT, Y, ZY, gz, gr
         else:
             np.dot(X, L_new.T, Z_new)
         # value only: gz (already turned into gradY) is not touched
-        f_new = _objective_kernel(Z_new, targets, weights, class_bounds, row_class, c, False, gz)
+        if all_pairs:
+            f_new = _objective_kernel(Z_new, targets, weights, class_bounds, row_class, c, False,
+                                      gz)
+        else:
+            f_new = _active_set_kernel(Z_new, targets, weights, impostor_ptr, impostor_index,
+                                       impostor_weight, c, False, gz)
         # sufficient decrease: f below its quadratic upper model at Y
         if f_new <= f_Y + linear + quadratic / (2.0 * step) + 1e-12 * abs(f_Y):
             break
@@ -230,12 +249,19 @@ def _fista_iteration(L, L_prev, Z, Z_prev, beta, step, lam, X, XT, Y, ZY, gz, gr
     return f_Y, f_new, penalty_new, step
 
 
-def _fista(X, targets, weights, class_bounds, row_class, L, c, lam, max_iter, tol, step):
+def _fista(X, problem, L, c, lam, max_iter, tol, step):
     """The FISTA loop of :func:`minimize_lmca` around :func:`_fista_iteration`.
 
     The loop itself stays in Python: compiled as one function it took numba
     ~30 s to build on a first run, for ~20 us per iteration saved.
+
+    With an active set of impostors (``problem.n_impostors``) the objective changes
+    at every refresh of the set: the momentum is then reset and the objective taken
+    afresh at L, so each stretch between refreshes is a monotone descent of its own.
     """
+    targets, weights = problem.targets, problem.weights
+    class_bounds, row_class = problem.class_bounds, problem.row_class
+    active = problem.n_impostors is not None
     n, d = X.shape[0], L.shape[0]
     XT = np.ascontiguousarray(X.T)
     gz = np.zeros((n, d))
@@ -247,6 +273,9 @@ def _fista(X, targets, weights, class_bounds, row_class, L, c, lam, max_iter, to
     Z = np.empty((n, d))
     Z_new = np.empty((n, d))
     np.dot(X, L.T, out=Z)
+    if active:
+        problem.refresh(Z)
+    since_refresh = 0
     objective = np.inf  # set at the first iteration, which has no momentum
     L_prev = L.copy()
     Z_prev = Z.copy()
@@ -254,16 +283,24 @@ def _fista(X, targets, weights, class_bounds, row_class, L, c, lam, max_iter, to
     momentum_t = 1.0
     converged = False
     n_iter = 0
+    fresh = True  # the objective at L is not known yet (first iteration, or a new active set)
     while n_iter < max_iter:
+        if active and since_refresh >= ACTIVE_SET_REFRESH:
+            since_refresh = 0
+            if problem.refresh(Z):
+                momentum_t, fresh = 1.0, True  # a new objective: no momentum from the old one
         n_iter += 1
         next_t = 0.5 * (1.0 + np.sqrt(1.0 + 4.0 * momentum_t * momentum_t))
         beta = max((momentum_t - 1.0) / next_t, 0.0)
         fY, f_new, penalty_new, step = _fista_iteration(
             L, L_prev, Z, Z_prev, beta, step, lam, X, XT, Y, ZY, gz, gradY,
-            L_new, Z_new, ZT_work, kept, targets, weights, class_bounds, row_class, c,
+            L_new, Z_new, ZT_work, kept, targets, weights, class_bounds, row_class,
+            problem.impostor_ptr, problem.impostor_index, problem.impostor_weight, c,
         )
-        if n_iter == 1:
+        if fresh:
+            # beta is 0 here (momentum_t = 1), so Y = L and fY is the objective at L
             objective = fY + lam * _group_penalty(L)
+            fresh = False
         objective_new = f_new + lam * penalty_new
         if objective_new > objective and beta > 0.0:
             # Momentum overshot: restart from L without it (the same iteration again).
@@ -277,7 +314,18 @@ def _fista(X, targets, weights, class_bounds, row_class, L, c, lam, max_iter, to
         objective = objective_new
         momentum_t = next_t
         step *= _STEP_GROW
+        since_refresh += 1
         if decrease <= tol * max(abs(objective), 1e-300):
+            if active and problem.refresh(Z):
+                # converged on the set of an earlier map: it stands if the current map's set
+                # gives the same objective (the pairs that changed have a zero hinge), else
+                # the descent goes on with the new set
+                since_refresh = 0
+                refreshed = problem.value(Z, c) + lam * _group_penalty(L)
+                if abs(refreshed - objective) > tol * max(abs(objective), 1e-300):
+                    momentum_t, fresh = 1.0, True
+                    continue
+                objective = refreshed
             converged = True
             break
     return L, objective, n_iter, step, converged
@@ -348,7 +396,12 @@ def scale_to_objective(X, problem, direction, *, c, lam):
         typical = float(np.mean(column_norms(direction) ** 2)) or 1.0
     pen = penalty(direction)
     best_scale, best_value = 1.0, np.inf
-    for sq_scale in np.logspace(-3.0, 1.0, 17) / typical:
+    sq_scales = np.logspace(-3.0, 1.0, 17) / typical
+    # An active set (if any) for the whole ray: the nearest impostors are the same at every
+    # scale, and the margin, which grows relative to the distances as the scale falls, admits
+    # the most of them at the smallest; at larger scales the extra pairs have a zero hinge.
+    problem.refresh(np.sqrt(sq_scales[0]) * Z)
+    for sq_scale in sq_scales:
         scale = np.sqrt(sq_scale)
         value = problem.value(scale * Z, c) + lam * scale * pen
         if value < best_value:
@@ -368,7 +421,7 @@ def lam_max_at_start(X, problem, direction, *, c):
     makes a penalty expressed as a fraction of it carry from one data set to another.
     """
     start = scale_to_objective(X, problem, direction, c=c, lam=0.0)
-    _, gz = problem.value_and_gz(X @ start.T, c)
+    _, gz = problem.value_and_gz(X @ start.T, c, refresh=True)
     return float(column_norms(2.0 * (gz.T @ X)).max())
 
 

@@ -219,3 +219,24 @@ def test_path_rejects_bad_lams():
     X, y = planted(n_samples=40, n_positive=20)
     with pytest.raises(ValueError, match="lams"):
         lmca_path(X, y, lams=[-1.0])
+
+
+def test_active_set_fit_is_within_001_f1_of_the_exact_solver():
+    # N = 560 training points, far more impostors per point inside the margin than the
+    # active set's 50: the sampled rest (stride 2 over the other class) carries the push term.
+    from sklearn.datasets import make_classification
+    from sklearn.model_selection import train_test_split
+
+    X, y = make_classification(800, 20, n_informative=6, class_sep=1.0, weights=[0.7],
+                               random_state=0)
+    X_train, X_test, y_train, y_test = train_test_split(X, y, test_size=0.3, random_state=0,
+                                                        stratify=y)
+    scaler = StandardScaler().fit(X_train)
+    X_train, X_test = scaler.transform(X_train), scaler.transform(X_test)
+    exact = LMCAClassifier(impostors="all").fit(X_train, y_train)
+    active = LMCAClassifier(impostors=50).fit(X_train, y_train)
+    f1_exact = f1_score(y_test, exact.predict(X_test), average="macro")
+    f1_active = f1_score(y_test, active.predict(X_test), average="macro")
+    assert f1_exact > 0.85  # a problem the map solves, not two failures that agree
+    assert abs(f1_active - f1_exact) <= 0.01
+    assert active.n_iter_ < 140  # converged on its final active set, not stopped by max_iter

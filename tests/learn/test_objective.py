@@ -172,3 +172,113 @@ def test_pca_start_of_rank_deficient_data_is_still_orthonormal():
     components = pca_components(X, 3)
     assert components.shape == (3, 8) and np.all(np.isfinite(components))
     assert np.allclose(np.linalg.norm(components, axis=1), 1.0)
+
+
+# --- the active-set objective (large N) ---
+
+
+def _sorted_problem_data(seed, n=40, n_features=5, n_classes=2):
+    rng = np.random.default_rng(seed)
+    X = rng.normal(size=(n, n_features))
+    y = np.sort(np.arange(n) % n_classes)
+    return X, y, rng
+
+
+@pytest.mark.parametrize("n_classes", [2, 3])
+def test_active_set_holding_every_impostor_in_the_margin_is_exact(monkeypatch, n_classes):
+    # A sample far smaller than the classes, so the equality comes from the active set alone:
+    # with room for every point of the other classes, it holds all with a non-zero hinge.
+    import affordlearn.learn._objective as objective
+
+    monkeypatch.setattr(objective, "IMPOSTOR_SAMPLE", 3)
+    X, y, rng = _sorted_problem_data(1, n_classes=n_classes)
+    L = 0.5 * rng.normal(size=(2, 5))
+    exact = TripletProblem(X, y, 3)
+    active = TripletProblem(X, y, 3, n_impostors=len(y))
+    Z = X @ L.T
+    value, gz = exact.value_and_gz(Z, 0.7)
+    active_value, active_gz = active.value_and_gz(Z, 0.7, refresh=True)
+    # the set really is cut by the radius (else this would only test "all pairs")
+    assert np.diff(active.impostor_ptr).min() < len(y) - len(y) // n_classes
+    assert active_value == pytest.approx(value, rel=1e-12)
+    np.testing.assert_allclose(active_gz, gz, rtol=1e-10, atol=1e-12)
+
+
+def test_sample_of_whole_classes_makes_a_small_active_set_exact(monkeypatch):
+    # Two impostors per point, but the sample is every point: each sampled one outside the
+    # active set then stands for exactly itself (weight 1), and the push term is all pairs.
+    import affordlearn.learn._objective as objective
+
+    monkeypatch.setattr(objective, "IMPOSTOR_SAMPLE", 10_000)
+    X, y, rng = _sorted_problem_data(2)
+    L = 0.5 * rng.normal(size=(2, 5))
+    active = TripletProblem(X, y, 3, n_impostors=2)
+    value = active.value(X @ L.T, 1.3, refresh=True)
+    assert np.allclose(active.impostor_weight, 1.0)
+    assert value == pytest.approx(TripletProblem(X, y, 3).value(X @ L.T, 1.3), rel=1e-12)
+
+
+def test_truncated_active_set_weights_the_sample_by_the_share_it_stands_for(monkeypatch):
+    import affordlearn.learn._objective as objective
+
+    monkeypatch.setattr(objective, "IMPOSTOR_SAMPLE", 8)
+    X, y, rng = _sorted_problem_data(3)
+    active = TripletProblem(X, y, 3, n_impostors=2)
+    active.refresh(X @ (0.1 * rng.normal(size=(2, 5))).T)  # small map: all inside the margin
+    for i in (0, 25):
+        row = slice(active.impostor_ptr[i], active.impostor_ptr[i + 1])
+        weights = active.impostor_weight[row]
+        # 2 active (weight 1); the rest of the other class (18 points) spread over the
+        # sampled points outside the active set
+        assert np.sum(weights == 1.0) >= 2
+        assert weights.sum() == pytest.approx(20.0)
+
+
+def test_active_set_gradient_matches_central_differences(monkeypatch):
+    import affordlearn.learn._objective as objective
+
+    monkeypatch.setattr(objective, "IMPOSTOR_SAMPLE", 12)
+    X, y, rng = _sorted_problem_data(7, n=30, n_features=6)
+    L = 0.4 * rng.normal(size=(3, 6))
+    problem = TripletProblem(X, y, 3, n_impostors=4)
+    problem.refresh(X @ L.T)  # then held fixed: the objective of one active set
+    weights = problem.impostor_weight
+    assert np.any(weights == 1.0) and np.any(weights > 1.0)  # both kinds of pair present
+    _, gradient = lmca_objective(X, y, L, c=0.8, lam=0.0, n_neighbors=3, problem=problem)
+    numeric = np.zeros_like(L)
+    eps = 1e-6
+    for index in np.ndindex(L.shape):
+        step = np.zeros_like(L)
+        step[index] = eps
+        numeric[index] = (
+            problem.value(X @ (L + step).T, 0.8) - problem.value(X @ (L - step).T, 0.8)
+        ) / (2 * eps)
+    relative_error = np.linalg.norm(gradient - numeric) / np.linalg.norm(numeric)
+    assert relative_error < 1e-6
+
+
+def test_target_neighbors_in_row_blocks_equal_one_block(monkeypatch):
+    import affordlearn.learn._objective as objective
+
+    rng = np.random.default_rng(4)
+    X = rng.normal(size=(90, 4))
+    y = np.sort(rng.integers(0, 2, 90))
+    whole = target_neighbors(X, y, 3)
+    monkeypatch.setattr(objective, "_DISTANCE_BLOCK", 200)  # no class in one block
+    monkeypatch.setattr(objective, "_ROW_BLOCK", 200)  # 4 rows of a 50-member class
+    np.testing.assert_array_equal(target_neighbors(X, y, 3), whole)
+
+
+def test_impostors_auto_is_exact_up_to_the_documented_size():
+    from affordlearn.learn._objective import (
+        ACTIVE_IMPOSTORS,
+        EXACT_MAX_SAMPLES,
+        resolve_impostors,
+    )
+
+    assert resolve_impostors("auto", EXACT_MAX_SAMPLES) is None
+    assert resolve_impostors("auto", EXACT_MAX_SAMPLES + 1) == ACTIVE_IMPOSTORS
+    assert resolve_impostors("all", 10**6) is None
+    assert resolve_impostors(7, 10) == 7
+    with pytest.raises(ValueError, match="impostors"):
+        resolve_impostors(0, 10)
