@@ -139,6 +139,8 @@ RULES: dict[str, Callable[[Any], None]] = {
     "evaluate.svm_loss": one_of("squared_hinge", "hinge"),
     "evaluate.ablation_dims": list_of(integer(1), "integers >= 1"),
     "threshold": number(0.0, 1.0),
+    "shards": integer(1),
+    "shard": integer(0, also=(None,)),
 }
 
 
@@ -207,6 +209,8 @@ def check_config(cfg: Any) -> None:
             raise ConfigError(key, value, str(err)) from None
     if isinstance(tree.get("lmca"), Mapping):
         check_lmca(tree["lmca"])
+    if tree.get("shard") is not None and tree["shard"] >= tree.get("shards", 1):
+        raise ConfigError("shard", tree["shard"], f"must be below shards={tree.get('shards', 1)} (0..shards-1)")
 
 
 def _kind(value: Any) -> str | None:

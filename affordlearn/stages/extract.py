@@ -32,7 +32,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
-from omegaconf import DictConfig, open_dict
+from omegaconf import DictConfig, OmegaConf, open_dict
 
 from affordlearn import artifacts, files
 from affordlearn.capture.io import read_rgb, save_npz, write_png
@@ -85,6 +85,9 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
     outputs_root = cfg.get("outputs_root", "outputs")
     with outputs_lock(outputs_root):
         ing = ingest.run(cfg)
+        # the shard's rows (enough batches for every shard) are checked before the models are fitted
+        first = OmegaConf.merge(cfg, {"shard": 0}) if cfg.get("shard") is None else cfg
+        shard_of(first, len(files.read_index(ing)[0]))
         models = fit_feature_models(_pinned(cfg, ingest=ing.key), ing)
     cfg = _pinned(cfg, ingest=ing.key, feature_models=models.key)
     if cfg.get("shard") is not None:

@@ -18,6 +18,7 @@ from affordlearn.stages import extract
 from affordlearn.stages._common import CONF_DIR, shard_of
 from tests.stages.test_features import SMALL_BOOKS, material_folder
 from tests.stages.test_segment import rendered_dataset
+from tests.test_config_check import assert_one_line, run_cli
 
 #: artifact files that record a run rather than its result
 RUN_RECORDS = {"manifest.json", "features.log", "segment.log"}
@@ -108,3 +109,24 @@ def test_sweep_summary_prints_one_line_per_job_and_fails_on_a_failed_job(tmp_pat
     assert out[2] == "  #0 shard=0: ok in 1.5 s: features /o/features/k0 (7 captures); log /s/.submitit/0_0_log.out"
     assert out[3].startswith("  #1 shard=1: FAILED in 1.5 s: x.png: truncated PNG;")
     assert summary_line({"num": 3, "status": "ok"}) == "#3 (no overrides): ok in 0.0 s:  ; log n/a"
+
+
+BAD_SHARDS = [
+    (["shard=4", "shards=4"], "shard=4: must be below shards=4"),
+    (["shards=0"], "shards=0: must be an integer >= 1"),
+    (["shard=abc", "shards=2"], "shard=abc: must be an integer >= 0 or null"),
+]
+
+
+@pytest.mark.parametrize("overrides, expected", BAD_SHARDS, ids=[" ".join(c[0]) for c in BAD_SHARDS])
+def test_bad_shard_values_are_one_line_before_any_work(capsys, tmp_path, tiny_dataset, overrides, expected):
+    code, err = run_cli(capsys, "extract", f"captures={tiny_dataset}", f"outputs_root={tmp_path / 'out'}", *overrides)
+    assert_one_line(code, err, "affordlearn extract: error:", expected)
+    assert not (tmp_path / "out").exists()  # not even ingest ran
+
+
+def test_more_shards_than_batches_is_one_line_before_the_models_are_fitted(capsys, tmp_path, tiny_dataset):
+    code, err = run_cli(capsys, "extract", f"captures={tiny_dataset}", f"outputs_root={tmp_path}",
+                        "shards=3", "features.batch=2")
+    assert_one_line(code, err, "shards=3: 4 captures make only 2 batches of features.batch=2")
+    assert (tmp_path / "ingest").is_dir() and not (tmp_path / "feature_models").exists()
