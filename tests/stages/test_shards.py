@@ -4,8 +4,11 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
+import signal
 import subprocess
 import sys
+import time
 
 import pytest
 from hydra import compose, initialize_config_dir
@@ -39,11 +42,11 @@ def runs(tmp_path_factory):
         whole = extract.run(compose("extract", overrides=base + [f"outputs_root={tmp / 'whole'}"]))
         sharded_cfg = compose("extract", overrides=base + [f"outputs_root={tmp / 'sharded'}", "shards=3"])
     merged = extract.run(sharded_cfg)
-    return tmp, whole, merged, sharded_cfg
+    return tmp, whole, merged, sharded_cfg, base
 
 
 def test_merge_of_shards_is_byte_identical_to_the_unsharded_extract(runs):
-    _, whole, merged, _ = runs
+    _, whole, merged, _, _ = runs
     a, b = artifact_files(whole), artifact_files(merged)
     assert sorted(a) == sorted(b) and "features.npz" in a and any(k.startswith("codes/") for k in a)
     assert [k for k in a if a[k] != b[k]] == []
@@ -53,26 +56,63 @@ def test_merge_of_shards_is_byte_identical_to_the_unsharded_extract(runs):
     assert merged.manifest["skipped"]["count"] == whole.manifest["skipped"]["count"]
 
 
-def test_a_killed_shard_is_redone_alone_on_rerun(runs):
-    tmp, _, merged, cfg = runs
+#: a shard's command line that stalls when it starts describing its captures (its staging folder made):
+#: it writes argv[1] and sleeps, so the test can SIGKILL it mid-run at a known point
+STALLING_SHARD = """
+import pathlib, sys, time
+from affordlearn.stages import features
+signal_file, overrides = pathlib.Path(sys.argv[1]), sys.argv[2:]  # the CLI rewrites sys.argv
+def stall(*args, **kwargs):
+    signal_file.write_text("featurising")
+    time.sleep(600)
+features.describe_one = stall
+from affordlearn.cli import main
+main(["extract", *overrides])
+"""
+
+
+def test_a_shard_killed_mid_run_is_redone_alone_on_rerun(runs):
+    tmp, _, merged, cfg, base = runs
     outputs = tmp / "sharded"
     shards = [artifacts.load(outputs, "features", ref["key"])
-              for name, ref in merged.manifest["inputs"].items() if name.startswith("shard")]
+              for name, ref in sorted(merged.manifest["inputs"].items()) if name.startswith("shard")]
     assert len(shards) == 3
-    finished = {a.key: a.manifest["timings"]["finished_unix"] for a in shards}
+    finished = {a.key: (a.manifest["timings"]["finished_unix"], (a.path / "manifest.json").stat().st_mtime_ns)
+                for a in shards}
     victim = shards[1]
-    # a shard killed mid-run leaves only its staging folder (of a dead process), never a complete artifact
-    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
-    os.replace(victim.path, victim.path.parent / f".staging-{victim.key}-{int(dead.stdout)}")
-    segments = [p for p in (outputs / "segment").iterdir() if (p / "manifest.json").is_file()]  # not .used/
-    for folder in (merged.path, *(p for p in segments if "merged" in
-                                  json.loads((p / "manifest.json").read_text())["config"])):
-        os.rename(folder, folder.parent / f".old-{folder.name}")
+    # shard 1 as the sweep ran it, but never finished: its process is SIGKILLed while featurising
+    shutil.move(victim.path, tmp / "victim-before")
+    for folder in [merged.path, *(p for p in (outputs / "segment").iterdir() if (p / "manifest.json").is_file()
+                                  and "merged" in json.loads((p / "manifest.json").read_text())["config"])]:
+        shutil.move(folder, tmp / f"merge-before-{folder.parent.name}")
+    signal_file = tmp / "featurising"
+    job = subprocess.Popen([sys.executable, "-c", STALLING_SHARD, str(signal_file), *base,
+                            f"outputs_root={outputs}", "shards=3", "shard=1"],
+                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 300
+        while not signal_file.exists() and job.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert signal_file.exists(), job.stderr.read() if job.poll() is not None else "shard never stalled"
+        os.kill(job.pid, signal.SIGKILL)
+        assert job.wait(timeout=60) == -signal.SIGKILL
+    finally:
+        if job.poll() is None:
+            job.kill()
+        job.stderr.close()
+    staged = list((outputs / "features").glob(f".staging-{victim.key}-{job.pid}"))
+    assert len(staged) == 1 and not (outputs / "features" / victim.key).exists()  # died mid-run
+
     again = extract.run(cfg)
     assert artifact_files(again) == artifact_files(merged)
-    redone = {a.key: artifacts.load(outputs, "features", a.key).manifest["timings"]["finished_unix"] for a in shards}
-    assert [k for k in finished if redone[k] != finished[k]] == [victim.key]
-    assert not list(victim.path.parent.glob(f".staging-{victim.key}-*"))  # the dead run's folder is cleaned
+    after = {a.key: artifacts.load(outputs, "features", a.key) for a in shards}
+    for key, (unix, mtime) in finished.items():
+        untouched = (after[key].manifest["timings"]["finished_unix"] == unix
+                     and (after[key].path / "manifest.json").stat().st_mtime_ns == mtime)
+        assert untouched == (key != victim.key), key  # the two finished shards reused, the killed one redone
+    assert artifact_files(after[victim.key]) == artifact_files(artifacts.Artifact(
+        "features", victim.key, tmp / "victim-before", victim.manifest))
+    assert not staged[0].exists()  # the dead run's folder is cleaned
 
 
 def test_shards_are_cut_at_batch_multiples_and_cover_every_row():
