@@ -109,3 +109,24 @@ def test_extract_config_copies_the_trained_feature_settings(trained, tmp_path):
     ext = predict.extract_config(cfg, features)
     assert ext.features.reuse_models_from == features.key
     assert ext.seed == 0 and ext.outputs_root == str(outputs)
+
+
+def test_predict_takes_the_ingest_options_extract_takes(trained, tmp_path, tiny_dataset, capsys):
+    from affordlearn import files
+    from affordlearn.stages import ingest
+    from tests.test_config_check import assert_one_line, run_cli
+
+    outputs, features, _ = trained
+    (tiny_dataset / "captures.csv").write_text("capture,object,rgb,depth\n"
+                                               "Cup001,Cup,Cup/Cup001_rgb.png,Cup/Cup001_depth.png\n"
+                                               "Knife002,Knife,Knife/Knife002_rgb.png,Knife/Knife002_depth.png\n")
+    cfg = fakes.compose("predict", outputs, [f"captures={tiny_dataset}", "ingest.index_file=captures.csv"])
+    listed = ingest.run(predict.extract_config(cfg, features))
+    assert [r["capture"] for r in files.read_index(listed)[0]] == ["Cup001", "Knife002"]  # the index, not the folder
+    umd = predict.extract_config(fakes.compose("predict", outputs, [f"captures={tmp_path}", "ingest=umd"]), features)
+    assert umd.ingest.labels == "parts" and umd.ingest.mask_pattern.endswith(r"_label\.mat$")
+    assert umd.ingest.require_labels is False
+    # on the command line too (it once said "Key 'ingest' is not in struct"): the run gets to the model
+    code, err = run_cli(capsys, "predict", f"outputs_root={outputs}", "model=nope", f"captures={tiny_dataset}",
+                        "ingest=umd", "ingest.index_file=captures.csv")
+    assert_one_line(code, err, "affordlearn predict: error:", "no complete train artifact with key nope")

@@ -151,6 +151,16 @@ def test_multirun_sweep_over_affordances(tmp_path, launcher, plugin):
         results = pd.read_csv(art.path / "results.csv")
         assert list(results["affordance"].unique()) == [affordance] and len(results) == 2
         assert (art.path / ".hydra" / "overrides.yaml").read_text().count(f"+affordance={affordance}") == 1
+    # the terminal says where each job logs and how it ended; no folder literally named %j is left
+    lines = proc.stdout.splitlines()
+    assert "affordlearn: sweep finished: 2 of 2 jobs ok" in "\n".join(lines), proc.stdout[-2000:]
+    jobs = [line.strip() for line in lines if line.startswith("  #")]
+    assert [j.split(":")[0] for j in jobs] == ["#0 +affordance=stirring", "#1 +affordance=pouring"]
+    for job in jobs:
+        assert ": ok in " in job and Path(job.rsplit("; log ", 1)[1]).is_file(), job
+    if launcher == "local":
+        assert all(j.rsplit("; log ", 1)[1].endswith("_log.out") for j in jobs)  # submitit's own log files
+    assert not [p for p in tmp_path.rglob("*") if "%j" in p.name]
 
 
 def test_unlabelled_features_are_a_one_line_error(tmp_path):
