@@ -43,7 +43,7 @@ def _mean_or_nan(values: pd.Series) -> float:
     return float(values.mean()) if len(values) else float("nan")
 
 
-def _mark(result: significance.TestResult, alpha: float) -> str:
+def mark_of(result: significance.TestResult, alpha: float) -> str:
     """The mark of a baseline cell from the test of LMCA-R minus that baseline."""
     if not result.significant(alpha):
         return ""
@@ -123,7 +123,7 @@ def table1_frame(
                 result = significance.TestResult(float("nan"), float("nan"), float("nan"), float("nan"), 0)
             row[f"{method}_lmca_minus_f1"] = result.mean_difference
             row[f"{method}_vs_lmca_p"] = result.p_value
-            row[f"{method}_vs_lmca_mark"] = _mark(result, alpha)
+            row[f"{method}_vs_lmca_mark"] = mark_of(result, alpha)
         rows.append(row)
         if status == OK and len(sub):
             ok_frames.append(sub)
@@ -159,7 +159,7 @@ def table1_frame(
             result = significance.TestResult(float("nan"), float("nan"), float("nan"), float("nan"), 0)
         average[f"{method}_lmca_minus_f1"] = result.mean_difference
         average[f"{method}_vs_lmca_p"] = result.p_value
-        average[f"{method}_vs_lmca_mark"] = _mark(result, alpha)
+        average[f"{method}_vs_lmca_mark"] = mark_of(result, alpha)
     return pd.concat([table, pd.DataFrame([average])], ignore_index=True)
 
 

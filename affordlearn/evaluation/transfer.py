@@ -4,6 +4,9 @@ Pure functions over plain arrays; the ``transfer`` stage does the reading and wr
 
 - :func:`transfer_frame`: per affordance and on average, F1 and accuracy of each method's
   thresholded score and the ROC AUC of the score itself, beside two label-blind baselines.
+- :func:`transfer_split_frame`, :func:`add_split_uncertainty`: the same scores of each split's
+  model alone, their mean and standard error over the splits, and LMCA-R tested against each
+  baseline on them (as Table 1 does).
 - :func:`label_blind_scores`: those baselines' expected scores from the prevalence alone.
 - :func:`per_object_frame`: how each method does on each real object (generality is judged
   across objects: every view of an object shares its labels).
@@ -18,8 +21,9 @@ from typing import Mapping, Sequence
 import numpy as np
 import pandas as pd
 
+from affordlearn.evaluation import significance
 from affordlearn.evaluation.metrics import binary_scores, roc_auc
-from affordlearn.evaluation.tables import Cell, display_name
+from affordlearn.evaluation.tables import REFERENCE, Cell, display_name, mark_of
 
 #: Methods scored by the transfer stage, in table order, with their display names.
 TRANSFER_METHODS: dict[str, str] = {"lmca": "LMCA-R", "knn": "kNN", "svm": "SVM", "cnn_svm": "CNN-SVM",
@@ -109,10 +113,105 @@ def transfer_frame(
     return pd.concat([table, pd.DataFrame([average])], ignore_index=True)
 
 
+SPLIT_METRICS = ("f1", "accuracy", "auc")
+NO_TEST = significance.TestResult(float("nan"), float("nan"), float("nan"), float("nan"), 0)
+
+
+def transfer_split_frame(
+    labels: Mapping[str, np.ndarray],
+    by_split: Mapping[str, Mapping[str, Mapping[int, np.ndarray]]],
+    thresholds: Mapping[str, float],
+) -> pd.DataFrame:
+    """Each split model's own F1, accuracy and ROC AUC on the real captures.
+
+    Parameters
+    ----------
+    labels : affordance -> (n,) bool
+    by_split : method -> affordance -> split -> (n,) score of that split's model alone
+    thresholds : method -> the score at or above which a capture is called positive
+
+    Returns
+    -------
+    DataFrame with affordance, method, split, f1, accuracy, auc (one row per split model that
+    scored; the order of ``labels``, then of ``by_split``, then the splits ascending).
+    """
+    rows = []
+    for affordance, y in labels.items():
+        y = np.asarray(y, dtype=bool)
+        for method, by_affordance in by_split.items():
+            for split, score in sorted(by_affordance.get(affordance, {}).items()):
+                score = np.asarray(score, dtype=np.float64)
+                if not np.all(np.isfinite(score)):
+                    continue
+                measured = binary_scores(y, score >= float(thresholds[method]))
+                rows.append({"affordance": affordance, "method": method, "split": int(split),
+                             "f1": measured["f1"], "accuracy": measured["accuracy"], "auc": roc_auc(y, score)})
+    return pd.DataFrame(rows, columns=["affordance", "method", "split", *SPLIT_METRICS])
+
+
+def add_split_uncertainty(table: pd.DataFrame, per_split: pd.DataFrame, methods: Sequence[str],
+                          test_train_ratio: Mapping[str, float], alpha: float) -> pd.DataFrame:
+    """:func:`transfer_frame`'s table with the split models' scores: mean, standard error, tests.
+
+    Per method with split models and metric: ``<m>_split_<metric>`` (the mean over splits of each
+    split model's own score) and ``<m>_split_<metric>_se``, the Nadeau-Bengio corrected standard
+    error with the training splits' n_test/n_train (``test_train_ratio`` per affordance: the split
+    models share most of their training captures, so their scores are correlated, and the plain
+    s / sqrt(J) would understate). It measures how much the score moves with the training split;
+    the real captures are the same for every split, so it says nothing of how another sample of
+    real objects would score (the per-object table speaks to that). Per baseline:
+    ``<m>_lmca_minus_split_f1``, ``<m>_vs_lmca_p`` (the corrected resampled t-test of LMCA-R's
+    against the baseline's per-split F1) and ``<m>_vs_lmca_mark``. On the average row the means
+    and standard errors are those of each split's mean over the affordances, and the test is the
+    Wilcoxon signed-rank test over the affordances' mean split F1, as in Table 1.
+    """
+    table = table.copy()
+    rows = table["affordance"] != "average"
+    affordances = list(table.loc[rows, "affordance"])
+    ratio = {a: float(test_train_ratio[a]) for a in affordances}
+    average_ratio = float(np.mean(list(ratio.values()))) if ratio else float("nan")
+    has_splits = [m for m in methods if (per_split["method"] == m).any()]
+    for method in has_splits:
+        mine = per_split[per_split["method"] == method]
+        for metric in SPLIT_METRICS:
+            means, ses = [], []
+            for affordance in affordances:
+                values = mine.loc[mine["affordance"] == affordance, metric]
+                means.append(float(values.mean()) if len(values) else float("nan"))
+                ses.append(significance.corrected_standard_error(values, ratio[affordance]))
+            split_means = mine[mine["affordance"].isin(affordances)].groupby("split")[metric].mean()
+            table.loc[rows, f"{method}_split_{metric}"] = means
+            table.loc[rows, f"{method}_split_{metric}_se"] = ses
+            table.loc[~rows, f"{method}_split_{metric}"] = float(split_means.mean()) if len(split_means) else np.nan
+            table.loc[~rows, f"{method}_split_{metric}_se"] = significance.corrected_standard_error(
+                split_means, average_ratio)
+    if REFERENCE not in has_splits:
+        return table
+    ref = per_split[per_split["method"] == REFERENCE]
+    for method in (m for m in has_splits if m != REFERENCE):
+        other = per_split[per_split["method"] == method]
+        results = []
+        for affordance in affordances:
+            a = ref[ref["affordance"] == affordance].set_index("split")["f1"]
+            b = other[other["affordance"] == affordance].set_index("split")["f1"]
+            a, b = a.align(b, join="inner")
+            results.append(significance.corrected_resampled_ttest(a.to_numpy(), b.to_numpy(), ratio[affordance])
+                           if len(a) else NO_TEST)
+        overall = significance.wilcoxon_signed_rank(table.loc[rows, f"{REFERENCE}_split_f1"].to_numpy(),
+                                                    table.loc[rows, f"{method}_split_f1"].to_numpy())
+        table[f"{method}_lmca_minus_split_f1"] = [*(r.mean_difference for r in results), overall.mean_difference]
+        table[f"{method}_vs_lmca_p"] = [*(r.p_value for r in results), overall.p_value]
+        table[f"{method}_vs_lmca_mark"] = [*(mark_of(r, alpha) for r in results), mark_of(overall, alpha)]
+    return table
+
+
 def transfer_cells(table: pd.DataFrame, methods: Sequence[str]) -> tuple[list[str], list[list[Cell]]]:
     """Header and cells: per method "F1 / AUC (accuracy %)", label-blind "F1 (accuracy %)".
 
-    Bold: the best F1 of the row among methods and baselines, at the printed precision.
+    With the split models' scores (:func:`add_split_uncertainty`) a method's cell adds
+    "[F1±SE]", the mean and standard error of the split models' own F1, and a baseline's cell is
+    marked where LMCA-R is significantly better or worse on them. Bold: the best F1 of the row
+    among methods and baselines, at the printed precision.
     """
     header = ["Affordance (pos, neg captures)"] + [TRANSFER_METHODS[m] for m in methods] + list(BLIND.values())
     body = []
@@ -126,8 +225,13 @@ def transfer_cells(table: pd.DataFrame, methods: Sequence[str]) -> tuple[list[st
             if not np.isfinite(row[f"{m}_f1"]):
                 cells.append(Cell("n/a"))
                 continue
-            cells.append(Cell(f"{row[f'{m}_f1']:.2f} / {row[f'{m}_auc']:.2f} ({100 * row[f'{m}_accuracy']:.0f})",
-                              bold=f1s[m] == best))
+            text = f"{row[f'{m}_f1']:.2f} / {row[f'{m}_auc']:.2f} ({100 * row[f'{m}_accuracy']:.0f})"
+            split_f1 = row.get(f"{m}_split_f1", np.nan)
+            if np.isfinite(split_f1):
+                se = row[f"{m}_split_f1_se"]
+                text += f" [{split_f1:.2f}\u00b1{se:.2f}]" if np.isfinite(se) else f" [{split_f1:.2f}]"
+            mark = row.get(f"{m}_vs_lmca_mark", "")
+            cells.append(Cell(text, bold=f1s[m] == best, mark=mark if isinstance(mark, str) else ""))
         for b in BLIND:
             cells.append(Cell(f"{row[f'{b}_f1']:.2f} ({100 * row[f'{b}_accuracy']:.0f})", bold=f1s[b] == best))
         body.append(cells)

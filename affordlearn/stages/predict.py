@@ -89,6 +89,24 @@ def extract_config(cfg: DictConfig, features: artifacts.Artifact) -> DictConfig:
     return ext
 
 
+def split_vote_shares(
+    X_train: np.ndarray,
+    X_new: np.ndarray,
+    model: dict[str, np.ndarray],
+    n_neighbors: int,
+) -> dict[int, np.ndarray]:
+    """Split -> the kNN vote share of each new capture in that split's learnt space (trained splits only)."""
+    shares = {}
+    for s, st in enumerate(str(s) for s in model["status"]):
+        L = model["L"][s]
+        if st != "ok" or not np.all(np.isfinite(L)):
+            continue
+        train = model["train"][s]
+        shares[s] = lmca_vote_share(X_train[train], model["y"][train], X_new, L,
+                                    model["scaler_mean"][s], model["scaler_scale"][s], n_neighbors)
+    return shares
+
+
 def predict_affordances(
     X_train: np.ndarray,
     X_new: np.ndarray,
@@ -96,15 +114,7 @@ def predict_affordances(
     n_neighbors: int,
 ) -> tuple[np.ndarray, int]:
     """Mean kNN vote share over the trained splits of one affordance, and how many splits voted."""
-    status = [str(s) for s in model["status"]]
-    shares = []
-    for s, st in enumerate(status):
-        L = model["L"][s]
-        if st != "ok" or not np.all(np.isfinite(L)):
-            continue
-        train = model["train"][s]
-        shares.append(lmca_vote_share(X_train[train], model["y"][train], X_new, L,
-                                      model["scaler_mean"][s], model["scaler_scale"][s], n_neighbors))
+    shares = list(split_vote_shares(X_train, X_new, model, n_neighbors).values())
     if not shares:
         return np.full(X_new.shape[0], np.nan), 0
     return np.mean(shares, axis=0), len(shares)

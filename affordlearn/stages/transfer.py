@@ -13,7 +13,9 @@ scores every method on every affordance that has a positive and a negative real 
   SVM: decision value, positive at 0).
 - Always positive and a prevalence-matched coin: expected scores from the real share of positives.
 
-Writes ``transfer.{csv,md,tex}`` (per affordance and average: F1, accuracy, ROC AUC),
+Writes ``transfer.{csv,md,tex}`` (per affordance and average: F1, accuracy, ROC AUC of the score
+averaged over the splits; the split models' own scores as mean and standard error over the splits,
+and LMCA-R tested against each baseline on them), ``transfer_splits.csv`` (those per split),
 ``per_object.{csv,md}``, ``scores.csv`` (capture, affordance, method, score, predicted, y_true),
 ``domain_shift.csv`` (how well each feature group alone tells synthetic from real) and
 ``figures/transfer.png``, ``figures/domain_shift.png``.
@@ -40,7 +42,7 @@ from affordlearn.parallel import parallel_map
 from affordlearn.files import affordance_columns, binary_labels, load_cnn, load_features, read_groups
 from affordlearn.stages._analysis import save_figure
 from affordlearn.stages._common import hydra_stage
-from affordlearn.stages.predict import extract_config, predict_affordances, trained_features
+from affordlearn.stages.predict import extract_config, split_vote_shares, trained_features
 
 log = logging.getLogger("affordlearn.transfer")
 
@@ -231,7 +233,9 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
             E = E_real = None
 
         scores: dict[str, dict[str, np.ndarray]] = {m: {} for m in methods}
-        jobs, models = [], {}
+        # method -> affordance -> split -> that split model's own score (its mean over splits is scores')
+        by_split: dict[str, dict[str, dict[int, np.ndarray]]] = {m: {} for m in methods}
+        jobs, models, test_train_ratio = [], {}, {}
         for affordance in scored:
             model = files.read_model(train, affordance, ("L", "scaler_mean", "scaler_scale", "train", "fold", "y",
                                                          "status", "c", "lam", "captures"))
@@ -239,8 +243,11 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
                 raise AffordlearnError(f"{train.path / 'models' / (affordance + '.npz')}: captures differ from "
                                        f"features artifact {features.key}")
             models[affordance] = model
-            share, _ = predict_affordances(X, X_real, model, n_neighbors)
-            scores["lmca"][affordance] = share
+            shares = by_split["lmca"][affordance] = split_vote_shares(X, X_real, model, n_neighbors)
+            scores["lmca"][affordance] = (np.mean(list(shares.values()), axis=0) if shares
+                                          else np.full(len(X_real), np.nan))
+            n_train = np.asarray(model["train"], dtype=bool)[list(shares)].sum(axis=1)
+            test_train_ratio[affordance] = float(np.mean((len(model["y"]) - n_train) / n_train)) if shares else np.nan
             jobs += [{"affordance": affordance, "split": s, "y": model["y"].astype(bool), "train": model["train"][s],
                       "fold": model["fold"][s]}
                      for s, status in enumerate(model["status"].astype(str)) if status == "ok"]
@@ -251,8 +258,9 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
         chosen_p = []
         for method in (m for m in methods if m != "lmca"):
             for affordance in scored:
-                runs = [r[method] for job, r in zip(jobs, results) if job["affordance"] == affordance]
-                scores[method][affordance] = np.mean(runs, axis=0)
+                by_split[method][affordance] = {job["split"]: r[method] for job, r in zip(jobs, results)
+                                                if job["affordance"] == affordance}
+                scores[method][affordance] = np.mean(list(by_split[method][affordance].values()), axis=0)
             chosen_p += [{"affordance": job["affordance"], "split": job["split"], "method": method,
                           "p": int(r[f"{method}_p"])} for job, r in zip(jobs, results)]
         groups = read_groups(features, X.shape[1])
@@ -265,13 +273,18 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
         thresholds = {"lmca": threshold, "knn": threshold, "svm": 0.0, "cnn_svm": 0.0, "lmca_validated": threshold}
 
         table = tr.transfer_frame(y_real, objects, scores, thresholds)
+        per_split = tr.transfer_split_frame(y_real, by_split, thresholds)
+        per_split.to_csv(out.dir / "transfer_splits.csv", index=False, float_format="%.6g")
+        table = tr.add_split_uncertainty(table, per_split, methods, test_train_ratio, float(cfg.evaluate.alpha))
         table.to_csv(out.dir / "transfer.csv", index=False, float_format="%.6g")
         header, body = tr.transfer_cells(table, methods)
         (out.dir / "transfer.md").write_text(render_markdown(header, body))
         (out.dir / "transfer.tex").write_text(render_latex(
             header, body, "Synthetic to real: models trained on the synthetic data only, scored on real captures. "
-            "Per method F1 / ROC AUC of the score (accuracy %); label-blind baselines F1 (accuracy %). "
-            "Bold: best F1 of the row.", "table:synthetic-to-real"))
+            "Per method F1 / ROC AUC of the score, the mean over the split models (accuracy %), then in brackets "
+            "the split models' own F1, mean and standard error over the splits; label-blind baselines F1 "
+            "(accuracy %). Bold: best F1 of the row. Arrows: LMCA-R significantly better or worse than the "
+            "baseline on the split models' F1 (corrected resampled t-test; average: Wilcoxon over affordances).", "table:synthetic-to-real"))
 
         predicted = {m: {a: scores[m][a] >= thresholds[m] for a in scored} for m in methods}
         per_object = tr.per_object_frame(y_real, objects, predicted)

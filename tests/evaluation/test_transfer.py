@@ -6,9 +6,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from affordlearn.evaluation import transfer as tr
+from affordlearn.evaluation import significance, transfer as tr
 from affordlearn.evaluation.baselines import baseline_scores, pca_grid, predictions_over_pca_grid
 from affordlearn.evaluation.metrics import roc_auc
+from affordlearn.evaluation.tables import LMCA_BETTER, render_latex, render_markdown
 
 
 def test_roc_auc_known_answers():
@@ -94,6 +95,52 @@ def test_transfer_cells_bold_the_best_f1():
     assert body[0][0].text == "A (2, 4)"
     assert body[0][1].text == "0.80 / 0.88 (83)" and body[0][1].bold
     assert not body[0][2].bold and body[0][3].text == "0.50 (33)"
+
+
+def test_split_uncertainty_known_answers():
+    objects, labels, _ = _toy()
+    perfect, toy, miss = [1, 1, 0, 0, 0, 0], [0.9, 0.6, 0.7, 0.1, 0.0, 0.2], [1, 0, 0, 0, 0, 0]
+    b_toy = [1, 1, 1, 0, 0, 0]
+    by_split = {"lmca": {"A": {0: perfect, 1: toy, 2: miss}, "B": {s: b_toy for s in range(3)}},
+                "knn": {"A": {s: miss for s in range(3)}, "B": {s: b_toy for s in range(3)}}}
+    by_split = {m: {a: {s: np.array(v, float) for s, v in d.items()} for a, d in v.items()} for m, v in by_split.items()}
+    thresholds = {"lmca": 0.5, "knn": 0.5, "svm": 0.0}
+    per_split = tr.transfer_split_frame(labels, by_split, thresholds)
+    lm_a = per_split[(per_split["method"] == "lmca") & (per_split["affordance"] == "A")]
+    assert lm_a["split"].tolist() == [0, 1, 2]
+    assert lm_a["f1"].tolist() == pytest.approx([1.0, 0.8, 2 / 3])  # TP 1, FN 1: 2/3
+    assert lm_a["auc"].tolist() == pytest.approx([1.0, 7 / 8, 6 / 8])  # miss: 1 beats 4, 0 ties 4
+
+    scores = {m: {a: np.mean(list(d.values()), axis=0) for a, d in v.items()} for m, v in by_split.items()}
+    scores["svm"] = {a: s - 0.5 for a, s in scores["lmca"].items()}  # no split models: no SE, no test
+    table = tr.transfer_frame(labels, objects, scores, thresholds)
+    table = tr.add_split_uncertainty(table, per_split, ["lmca", "knn", "svm"], {"A": 0.5, "B": 0.5}, alpha=0.99)
+    row = table.set_index("affordance")
+    f1 = np.array([1.0, 0.8, 2 / 3])
+    assert row.loc["A", "lmca_split_f1"] == pytest.approx(f1.mean())
+    assert row.loc["A", "lmca_split_f1_se"] == pytest.approx(np.sqrt((1 / 3 + 0.5) * f1.var(ddof=1)))
+    assert row.loc["B", "knn_split_f1_se"] == 0.0 and row.loc["B", "knn_split_f1"] == pytest.approx(6 / 7)
+    expected = significance.corrected_resampled_ttest(f1, np.full(3, 2 / 3), 0.5)
+    assert row.loc["A", "knn_lmca_minus_split_f1"] == pytest.approx((1 / 3 + 0.8 - 2 / 3) / 3)
+    assert row.loc["A", "knn_vs_lmca_p"] == pytest.approx(expected.p_value) and 0 < expected.p_value < 0.99
+    assert row.loc["A", "knn_vs_lmca_mark"] == LMCA_BETTER
+    assert row.loc["B", "knn_vs_lmca_p"] == 1.0 and row.loc["B", "knn_vs_lmca_mark"] == ""  # identical splits
+    # the average: each split's mean over A and B, then its mean and corrected SE over the splits
+    split_means = (f1 + 6 / 7) / 2
+    assert row.loc["average", "lmca_split_f1"] == pytest.approx(split_means.mean())
+    assert row.loc["average", "lmca_split_f1_se"] == pytest.approx(np.sqrt((1 / 3 + 0.5) * split_means.var(ddof=1)))
+    wilcoxon = significance.wilcoxon_signed_rank(row.loc[["A", "B"], "lmca_split_f1"], row.loc[["A", "B"], "knn_split_f1"])
+    assert row.loc["average", "knn_vs_lmca_p"] == pytest.approx(wilcoxon.p_value)
+    assert "svm_split_f1" not in table and "svm_vs_lmca_p" not in table
+    # the headline, as before: the split-averaged score [0.97, 0.53, 0.23, 0.03, 0, 0.07] thresholded
+    assert row.loc["A", "lmca_f1"] == 1.0 and row.loc["A", "lmca_auc"] == 1.0
+
+    header, body = tr.transfer_cells(table, ["lmca", "knn", "svm"])
+    se = row.loc["A", "lmca_split_f1_se"]
+    assert body[0][1].text == f"1.00 / 1.00 (100) [{f1.mean():.2f}\u00b1{se:.2f}]" and body[0][1].mark == ""
+    assert body[0][2].text.endswith("[0.67\u00b10.00]") and body[0][2].mark == LMCA_BETTER
+    assert "[" not in body[0][3].text and body[0][3].mark == ""
+    assert "\u00b1" in render_markdown(header, body) and "$\\pm$" in render_latex(header, body, "c", "t")
 
 
 def test_per_object_frame_known_answers():

@@ -75,6 +75,17 @@ def test_transfer_scores_every_method_on_the_real_captures(trained, tmp_path, mo
     assert len(scores) == 4 * 2 * 48 and set(scores["method"]) == {"lmca", "knn", "svm", "cnn_svm"}
     lm = scores[scores["method"] == "lmca"]
     assert lm["score"].between(0, 1).all() and (lm["predicted"] == (lm["score"] >= 0.5)).all()
+    # each split model scored alone: its mean over splits and standard error in the table, beside the headline
+    splits = pd.read_csv(result.path / "transfer_splits.csv")
+    n_splits = splits.groupby(["affordance", "method"])["split"].nunique()
+    assert set(n_splits.index.get_level_values("method")) == {"lmca", "knn", "svm", "cnn_svm"}
+    assert n_splits.nunique() == 1 and n_splits.iloc[0] >= 2
+    for method in ("lmca", "knn", "svm", "cnn_svm"):
+        own = splits[splits["method"] == method].groupby("affordance")["f1"].mean()
+        assert table.loc[["stirring", "pouring"], f"{method}_split_f1"].tolist() == pytest.approx(
+            own[["stirring", "pouring"]].tolist(), abs=1e-5)
+        assert (table[f"{method}_split_f1_se"] >= 0).all()
+    assert table.loc["stirring", "knn_vs_lmca_p"] >= 0 and "\u00b1" in (result.path / "transfer.md").read_text()
     per_object = pd.read_csv(result.path / "per_object.csv")
     assert len(per_object) == 24 + 1 and (per_object["captures"].dropna() == 2).all()
     shift = pd.read_csv(result.path / "domain_shift.csv")
@@ -84,7 +95,8 @@ def test_transfer_scores_every_method_on_the_real_captures(trained, tmp_path, mo
         assert (result.path / name).is_file(), name
     assert "LMCA-R" in (result.path / "transfer.md").read_text()
     # the same inputs give the same bytes
-    first = {name: (result.path / name).read_bytes() for name in ("scores.csv", "transfer.csv", "domain_shift.csv")}
+    first = {name: (result.path / name).read_bytes() for name in ("scores.csv", "transfer.csv", "transfer_splits.csv",
+                                                                  "domain_shift.csv")}
     again = transfer.run(fakes.compose("transfer", outputs, [*overrides, "force=true"]))
     assert again.key == result.key
     assert {name: (again.path / name).read_bytes() for name in first} == first
