@@ -29,7 +29,7 @@ help:
 	@echo "make bench          set up, then run every benchmark under benchmarks/"
 	@echo "make paper-tables SEED=1   the same with another seed of the dataset and the splits"
 	@echo "make paper-tables-seeds    after paper-tables: synth -> evaluate for SEEDS (default 1 2), the spread over"
-	@echo "                           the main run's seed and them (affordlearn seeds), the report again"
+	@echo "                           the main run's seed and them (affordlearn seeds), the report again, the lock"
 
 setup: system-libs $(STAMP) model
 
@@ -80,11 +80,13 @@ seed-run:
 	$(BIN)/affordlearn train seed=$(SEED) outputs_root=outputs/seeds/$(SEED)
 	$(BIN)/affordlearn evaluate ablation=true seed=$(SEED) outputs_root=outputs/seeds/$(SEED)
 
-# The seed sweep (after paper-tables: its run is the first seed), then the report again with the spread.
+# The seed sweep (after paper-tables: its run is the first seed), then the report again with the spread,
+# locked (the lock then names the seeds artifact, and readme-tables writes its spread).
 paper-tables-seeds: setup
 	@set -e; for s in $(SEEDS); do $(MAKE) --no-print-directory seed-run SEED=$$s; done
 	$(BIN)/affordlearn seeds $(SEED_ARG) 'seeds.extra=[$(subst $(space),$(comma),$(strip $(SEEDS)))]'
 	$(BIN)/affordlearn report $(SEED_ARG)
+	$(BIN)/affordlearn lock file=paper-tables.lock.json
 
 # The README's Table 1, comparison, ablation, Table 2 and figures, from the locked run (never by hand).
 readme-tables: setup

@@ -25,7 +25,10 @@ from affordlearn.errors import AffordlearnError
 LOCK_FORMAT = 1
 DEFAULT_LOCK = "paper-tables.lock.json"
 #: The README sections ``readme-tables`` can write (``ablation`` needs ``evaluate ablation=true``).
-SECTIONS = ("lock", "table1", "paper-comparison", "ablation", "table2", "figure-select", "figure-project")
+SECTIONS = ("lock", "table1", "paper-comparison", "ablation", "seeds", "table2", "figure-select", "figure-project")
+#: The ``seeds`` section when the locked report has no seeds input (no ``make paper-tables-seeds`` yet).
+NO_SEED_SWEEP = ("No seed sweep in the locked run: `make paper-tables-seeds` (after `make paper-tables`) "
+                 "puts the averages here as mean \u00b1 sd over seeds, beside the paper's.\n")
 
 
 def _when(unix: float) -> str:
@@ -162,6 +165,11 @@ def generated_sections(outputs_root: str | Path, lock: Mapping, readme_dir: Path
     }
     if (evaluate.path / "ablation.md").is_file():
         sections["ablation"] = (evaluate.path / "ablation.md").read_text()
+    seeds = inputs.get("seeds")
+    sections["seeds"] = NO_SEED_SWEEP if seeds is None else (
+        f"Table 1 averages over seeds {', '.join(str(s) for s in seeds.config.get('seeds', []))} "
+        f"(seeds artifact `{seeds.key}`; `make paper-tables-seeds`): mean \u00b1 sample sd, range, and the paper's "
+        f"value.\n\n" + seeds.file("spread.md").read_text())
     if select is not None and figures.get("select") and "figure-select" in wanted:
         name = str(figures["select"])
         rel = _copy_figure(select.file(f"figures/{name}.png"), readme_dir, f"docs/img/select_{name}.png")

@@ -7,6 +7,7 @@ import re
 import sys
 from pathlib import Path
 
+import pandas as pd
 import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -148,7 +149,7 @@ def test_lock_names_every_artifact_and_readme_tables_come_from_it(pipeline, arti
         assert lock["artifacts"][stage] == pipeline[stage].key, stage
     assert lock["dataset"] == expected_dataset(pipeline)
     readme = tmp_path / "README.md"
-    sections = ("lock", "table1", "paper-comparison", "ablation", "table2", "figure-select", "figure-project")
+    sections = ("lock", "table1", "paper-comparison", "ablation", "seeds", "table2", "figure-select", "figure-project")
     readme.write_text("# Title\n\n" + "".join(
         f"before {name}\n<!-- readme-tables:{name} begin -->\nstale numbers\n<!-- readme-tables:{name} end -->\n\n"
         for name in sections))
@@ -159,6 +160,7 @@ def test_lock_names_every_artifact_and_readme_tables_come_from_it(pipeline, arti
     assert pipeline["evaluate"].file("table1.md").read_text() in text
     assert pipeline["associate"].file("table2.md").read_text() in text
     assert f"lock `{lock['lock']}`" in text and f"report `{artifact.key}`" in text
+    assert runs.NO_SEED_SWEEP in text  # no `make paper-tables-seeds` behind this lock: said so
     for figure in ("docs/img/select_rolling.png", "docs/img/project_rolling.png", "docs/img/project_tool.png"):
         assert f"]({figure})" in text
         assert (tmp_path / figure).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -197,3 +199,35 @@ def test_report_refuses_inputs_of_another_train(pipeline):
                               inputs={"train": other_train}, build=lambda out: None)
     with pytest.raises(AffordlearnError, match="mixed inputs"):
         report.run(fakes.compose("report", pipeline["outputs"], [f"inputs.select={other.key}"]))
+
+
+def test_after_a_seed_sweep_the_lock_names_it_and_readme_tables_write_its_spread(pipeline, tmp_path):
+    """`make paper-tables-seeds` (seeds, report, lock) on a copy of the fake run plus a fake seed-1 run."""
+    import shutil
+
+    from affordlearn import cli, runs
+    from affordlearn.stages import seeds
+    from tests.stages.test_seeds import _fake_run
+
+    outputs = tmp_path / "outputs"
+    shutil.copytree(pipeline["outputs"], outputs)
+    # the fakes' train records no seed: seed 0's Table 1 comes from its own root, as seed 1's does
+    _fake_run(outputs / "seeds" / "0", 0, 0.70, 0.60, 30.0)
+    _fake_run(outputs / "seeds" / "1", 1, 0.61, 0.55, 41.0)
+    sweep = seeds.run(fakes.compose("seeds", outputs, ["seeds.extra=[1]"]))
+    again = report.run(fakes.compose("report", outputs))
+    assert again.manifest["inputs"]["seeds"]["key"] == sweep.key
+    lock_file = tmp_path / "paper-tables.lock.json"
+    assert cli.main(["lock", f"outputs_root={outputs}", f"file={lock_file}"]) == 0
+    lock = runs.read_lock(lock_file)
+    assert lock["report"] == again.key and lock["artifacts"]["seeds"] == sweep.key
+    readme = tmp_path / "README.md"
+    readme.write_text("<!-- readme-tables:seeds begin -->\nstale\n<!-- readme-tables:seeds end -->\n")
+    assert cli.main(["readme-tables", f"lock={lock_file}", f"readme={readme}"]) == 0
+    text = readme.read_text()
+    spread = sweep.file("spread.md").read_text()
+    assert spread in text and f"seeds artifact `{sweep.key}`" in text and "stale" not in text
+    lmca = next(line for line in spread.splitlines() if line.startswith("| lmca_f1 |"))
+    per_seed = pd.read_csv(sweep.file("seeds.csv")).set_index("seed")["lmca_f1"]
+    assert per_seed.tolist() == [0.70, 0.61] and f"{per_seed.mean():.3f} \u00b1 {per_seed.std(ddof=1):.3f}" in lmca
+    assert lmca.endswith("| 0.70 |")  # the paper's average LMCA-R F1 beside it
