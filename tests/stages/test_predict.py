@@ -14,7 +14,8 @@ import _evaluation_fakes as fakes  # noqa: E402
 from affordlearn import artifacts  # noqa: E402
 from affordlearn.errors import AffordlearnError  # noqa: E402
 from affordlearn.evaluation.protocol import lmca_vote_share  # noqa: E402
-from affordlearn.stages import predict, train  # noqa: E402
+from affordlearn.stages import predict  # noqa: E402
+from affordlearn.stages._new_captures import extract_config  # noqa: E402
 
 
 def test_vote_share_known_answer():
@@ -32,9 +33,7 @@ def test_vote_share_known_answer():
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory):
     outputs = tmp_path_factory.mktemp("outputs")
-    features = fakes.make_features_artifact(outputs)
-    art = train.run(fakes.compose("train", outputs, fakes.FAST))
-    return outputs, features, art
+    return (outputs, *fakes.make_trained(outputs))
 
 
 def _new_features(outputs: Path, objects: list[int]) -> artifacts.Artifact:
@@ -106,7 +105,7 @@ def test_predict_bad_input(trained, tmp_path):
 def test_extract_config_copies_the_trained_feature_settings(trained, tmp_path):
     outputs, features, _ = trained
     cfg = fakes.compose("predict", outputs, [f"captures={tmp_path}"])
-    ext = predict.extract_config(cfg, features)
+    ext = extract_config(cfg, features)
     assert ext.features.reuse_models_from == features.key
     assert ext.seed == 0 and ext.outputs_root == str(outputs)
 
@@ -121,9 +120,9 @@ def test_predict_takes_the_ingest_options_extract_takes(trained, tmp_path, tiny_
                                                "Cup001,Cup,Cup/Cup001_rgb.png,Cup/Cup001_depth.png\n"
                                                "Knife002,Knife,Knife/Knife002_rgb.png,Knife/Knife002_depth.png\n")
     cfg = fakes.compose("predict", outputs, [f"captures={tiny_dataset}", "ingest.index_file=captures.csv"])
-    listed = ingest.run(predict.extract_config(cfg, features))
+    listed = ingest.run(extract_config(cfg, features))
     assert [r["capture"] for r in files.read_index(listed)[0]] == ["Cup001", "Knife002"]  # the index, not the folder
-    umd = predict.extract_config(fakes.compose("predict", outputs, [f"captures={tmp_path}", "ingest=umd"]), features)
+    umd = extract_config(fakes.compose("predict", outputs, [f"captures={tmp_path}", "ingest=umd"]), features)
     assert umd.ingest.labels == "parts" and umd.ingest.mask_pattern.endswith(r"_label\.mat$")
     assert umd.ingest.require_labels is False
     # on the command line too (it once said "Key 'ingest' is not in struct"): the run gets to the model
