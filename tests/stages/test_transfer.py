@@ -76,9 +76,9 @@ def test_transfer_scores_every_method_on_the_real_captures(trained, tmp_path, mo
     # each split model scored alone: its mean over splits and standard error in the table, beside the headline
     splits = pd.read_csv(result.path / "transfer_splits.csv")
     n_splits = splits.groupby(["affordance", "method"])["split"].nunique()
-    assert set(n_splits.index.get_level_values("method")) == {"lmca", "knn", "svm", "cnn_svm"}
+    assert set(n_splits.index.get_level_values("method")) == {"lmca", "knn", "svm", "cnn_svm", "lmca_invariant"}
     assert n_splits.nunique() == 1 and n_splits.iloc[0] >= 2
-    for method in ("lmca", "knn", "svm", "cnn_svm"):
+    for method in ("lmca", "knn", "svm", "cnn_svm", "lmca_invariant"):
         own = splits[splits["method"] == method].groupby("affordance")["f1"].mean()
         assert table.loc[["stirring", "pouring"], f"{method}_split_f1"].tolist() == pytest.approx(
             own[["stirring", "pouring"]].tolist(), abs=1e-5)
