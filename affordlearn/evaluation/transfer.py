@@ -401,6 +401,19 @@ def shared_groups(shift: pd.DataFrame, max_auc: float) -> list[str]:
     return per_group.loc[per_group["auc"].to_numpy(float) <= float(max_auc), "group"].tolist()
 
 
+def group_columns(groups: Sequence, names: Sequence[str], n_columns: int) -> np.ndarray:
+    """Boolean mask over ``n_columns`` feature columns: True on the columns of the groups named ``names``.
+
+    ``groups`` are the features artifact's groups (anything with ``name``, ``start`` and ``stop``).
+    """
+    chosen = set(names)
+    mask = np.zeros(int(n_columns), bool)
+    for g in groups:
+        if g.name in chosen:
+            mask[g.start:g.stop] = True
+    return mask
+
+
 def mean_validation_auc(
     fit_share,
     labels: Mapping[str, np.ndarray],

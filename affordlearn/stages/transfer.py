@@ -119,10 +119,7 @@ def shared_groups_lmca(cfg: DictConfig, out: artifacts.Staging, X: np.ndarray, X
     """
     max_auc = float(cfg.shared_groups.max_shift_auc)
     names = tr.shared_groups(shift, max_auc)
-    keep = np.zeros(X.shape[1], bool)
-    for g in groups:
-        if g.name in names:
-            keep[g.start:g.stop] = True
+    keep = tr.group_columns(groups, names, X.shape[1])
     if keep.sum() < int(lmca["n_components"]):
         out.note("lmca_invariant", f"not run: the groups with synthetic-vs-real AUC <= {max_auc:g} ({', '.join(names) or 'none'}) "
                  f"hold fewer than n_components={int(lmca['n_components'])} columns")
@@ -208,13 +205,7 @@ def validated_lmca(cfg: DictConfig, out: artifacts.Staging, X: np.ndarray, X_rea
             shift = tr.domain_shift_frame(X, X_real[val], syn_objects, objects[val],
                                           [(g.name, g.start, g.stop) for g in groups], n_folds=int(cfg.domain_shift_folds))
             candidates = tr.nested_group_drops(shift)
-            masks = []
-            for drop in candidates:
-                mask = keep_all.copy()
-                for g in groups:
-                    if g.name in drop:
-                        mask[g.start:g.stop] = False
-                masks.append(mask)
+            masks = [keep_all & ~tr.group_columns(groups, drop, X.shape[1]) for drop in candidates]
             # LMCA-R projects to n_components dimensions: it needs at least that many columns
             usable = [i for i, m in enumerate(masks) if m.sum() >= int(lmca["n_components"])]
             candidates, masks = [candidates[i] for i in usable], [masks[i] for i in usable]

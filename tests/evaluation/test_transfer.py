@@ -223,3 +223,14 @@ def test_shared_groups_keep_the_groups_the_domains_share():
     assert tr.shared_groups(shift, 0.8) == ["volume", "brightness"]  # at most the bound; "all" never counts
     assert tr.shared_groups(shift, 0.6) == []
     assert tr.shared_groups(shift, 1.0) == ["volume", "hog", "brightness"]
+
+
+def test_group_columns_mark_exactly_the_named_groups():
+    from affordlearn.files import FeatureGroup
+
+    groups = [FeatureGroup("volume", 0, 1, False), FeatureGroup("hog", 1, 5, False), FeatureGroup("fpfh", 5, 8, True)]
+    np.testing.assert_array_equal(tr.group_columns(groups, ["volume", "fpfh"], 8),
+                                  [True, False, False, False, False, True, True, True])
+    assert not tr.group_columns(groups, [], 8).any()
+    assert not tr.group_columns(groups, ["colour"], 8).any()  # a name no group has marks nothing
+    assert tr.group_columns(groups, ["hog", "volume", "fpfh"], 8).all()
