@@ -183,7 +183,8 @@ def validated_lmca(cfg: DictConfig, out: artifacts.Staging, X: np.ndarray, X_rea
     LMCA-R refitted on all synthetic data with the choice that did best (mean ROC AUC) on the other
     folds' objects: first which of the most domain-shifted groups to leave out (groups ranked by the
     synthetic-vs-validation diagnostic), then one (c, lambda) of train's grid or each affordance's
-    CV choice. Returns scores (n_real,) per affordance; writes ``validation.csv``.
+    CV choice. The scores are vote shares, balanced as ``vote`` says (as every row's). Returns scores
+    (n_real,) per affordance; writes ``validation.csv``.
     """
     vcfg = cfg.validation
     choose = set(str(c) for c in vcfg.choose)
@@ -223,7 +224,9 @@ def validated_lmca(cfg: DictConfig, out: artifacts.Staging, X: np.ndarray, X_rea
         validation_auc = run_job({"keep": keep, "params": params})
         for a in y_real:
             c, lam = params[a]
-            scores[a][test] = lmca_refit_share(X[:, keep], y_syn[a], X_real[test][:, keep], lmca, c, lam, seed)
+            share = lmca_refit_share(X[:, keep], y_syn[a], X_real[test][:, keep], lmca, c, lam, seed)
+            # the vote as every other row casts it (the validation above ranks by AUC, which it leaves alone)
+            scores[a][test] = balanced_vote_share(share, y_syn[a]) if cfg.vote == "balanced" else share
         rows.append({"fold": f, "scored_objects": ";".join(sorted(set(objects[test]))),
                      "validation_objects": ";".join(sorted(set(objects[val]))),
                      "dropped_groups": ";".join(dropped), "c_lam": chosen, "kept_columns": int(keep.sum()),

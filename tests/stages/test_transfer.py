@@ -124,6 +124,15 @@ def test_real_validated_lmca_never_chooses_on_the_objects_it_scores(trained, tmp
         f"inputs.train={art.key}", f"captures={tmp_path}", "n_jobs=1", "evaluate.pca_max_components=2"]))
     assert plain.key != result.key
     assert pd.read_csv(plain.path / "transfer.csv")["lmca_auc"].tolist() == table["lmca_auc"].tolist()
+    # the validated row casts its votes as every row does: a refitted model's plain share of 1/4 on
+    # stirring (8 of 24 synthetic objects positive) is (1/4 / 24) / (1/4 / 24 + 3/4 / 48) = 0.4 balanced
+    monkeypatch.setattr(transfer, "lmca_refit_share", lambda X, y, X_new, *args: np.full(len(X_new), 0.25))
+    constant = transfer.run(fakes.compose("transfer", outputs, [
+        f"inputs.train={art.key}", f"captures={tmp_path}", "n_jobs=1", "validation.folds=2", "baselines=[]",
+        "shared_groups.max_shift_auc=null"]))
+    frame = pd.read_csv(constant.path / "scores.csv")
+    stirring = frame[(frame["method"] == "lmca_validated") & (frame["affordance"] == "stirring")]["score"]
+    np.testing.assert_allclose(stirring.to_numpy(float), 0.4, rtol=1e-6)
     with pytest.raises(AffordlearnError, match="validation.folds"):
         transfer.run(fakes.compose("transfer", outputs, [f"inputs.train={art.key}", f"captures={tmp_path}",
                                                          "validation.folds=30"]))
