@@ -36,8 +36,8 @@ AFFORDLEARN = [sys.executable, "-m", "affordlearn"]
 RUN_RECORDS = {"manifest.json", "features.log", "segment.log"}
 
 
-def run_measured(cmd: list[str], log: Path, kill_when=None) -> tuple[float, float, int]:
-    """Run ``cmd`` (output to ``log``); (wall seconds, peak RSS of its process tree in MB, exit status).
+def run_measured(cmd: list[str], log: Path, kill_when=None) -> tuple[float, float, int, bool]:
+    """Run ``cmd`` (output to ``log``); (wall seconds, peak RSS of its process tree in MB, exit status, killed).
 
     ``kill_when()`` is polled; when it returns a pid, that process is killed (SIGKILL).
     """
@@ -61,7 +61,7 @@ def run_measured(cmd: list[str], log: Path, kill_when=None) -> tuple[float, floa
     for line in log.read_text(errors="replace").splitlines():
         if line.startswith("affordlearn") or line.startswith("  #") or line.startswith("  every"):
             print("   ", line[:300], flush=True)
-    return time.perf_counter() - started, peak, proc.returncode
+    return time.perf_counter() - started, peak, proc.returncode, killed
 
 
 def artifact_files(folder: Path) -> dict[str, bytes]:
@@ -101,7 +101,7 @@ def main() -> None:
         cmd = [*AFFORDLEARN, "synth", f"outputs_root={work / 'synth'}", f"synth.n_objects={args.objects}",
                f"synth.n_captures={args.captures}", f"synth.plan.pool_per_type={max(16, args.objects // 16)}",
                *(f"synth.intrinsics.{k}={v}" for k, v in cam.items()), f"n_jobs={args.n_jobs}"]
-        seconds, _, status = run_measured(cmd, work / 'synth.log')
+        seconds, _, status, _ = run_measured(cmd, work / 'synth.log')
         if status:
             sys.exit(f"synth failed ({status})")
         synth = next((work / "synth" / "synth").glob("*/manifest.json")).parent
@@ -111,7 +111,7 @@ def main() -> None:
     n = sum(1 for _ in data.rglob("*_depth.png"))
 
     whole_out = work / "whole"
-    wall_whole, peak_whole, status = run_measured(
+    wall_whole, peak_whole, status, _ = run_measured(
         [*AFFORDLEARN, "extract", *common, f"outputs_root={whole_out}", f"n_jobs={args.n_jobs}"], work / "whole.log")
     if status:
         sys.exit(f"unsharded extract failed ({status})")
@@ -123,17 +123,20 @@ def main() -> None:
 
     def kill_when():
         """The pid of shard ``--kill``'s job once its log shows it featurising."""
-        for log in out.glob(".multirun/*/.submitit/*_log.out"):
+        # the progress bar ("features shard i/N") goes to the job's stderr log
+        for log in out.glob(".multirun/*/.submitit/*_log.err"):
             text = log.read_text(errors="replace")
             if f"features shard {args.kill}/{args.shards}" in text:
                 return int(log.name.split("_")[0])
         return None
 
-    wall_sweep, _, status = run_measured(sweep_cmd, work / "sweep.log", kill_when if args.kill is not None else None)
-    print(f"  sweep exit status {status}" + (" (a shard was killed)" if args.kill is not None else ""), flush=True)
+    wall_sweep, _, status, killed = run_measured(sweep_cmd, work / "sweep.log", kill_when if args.kill is not None else None)
+    print(f"  sweep exit status {status}" + (f" (shard {args.kill} killed)" if killed else ""), flush=True)
+    if args.kill is not None and not killed:
+        print(f"  shard {args.kill} was never seen featurising, so it was not killed", flush=True)
     before = {k: m["timings"]["finished_unix"] for k, m in complete(out, "features").items()}
     records = [json.loads(p.read_text()) for p in sorted(out.glob(".multirun/*/*/job.json"))]
-    wall_merge, peak_merge, status = run_measured(
+    wall_merge, peak_merge, status, _ = run_measured(
         [*AFFORDLEARN, "extract", f"shards={args.shards}", *common, f"outputs_root={out}", "n_jobs=1"],
         work / "merge.log")
     if status:
@@ -149,14 +152,14 @@ def main() -> None:
           f"against unsharded ({args.n_jobs} workers); ratio = sharded / unsharded")
     print(f"  unsharded extract:           {wall_whole:8.1f} s wall, peak {peak_whole:7.0f} MB (process tree)")
     print(f"  sharded sweep:               {wall_sweep:8.1f} s wall"
-          + (f" (shard {args.kill} killed mid-run)" if args.kill is not None else ""))
+          + (f" (shard {args.kill} killed mid-run)" if killed else ""))
     print(f"  rerun shards={args.shards} (resume + merge): {wall_merge:8.1f} s wall, peak {peak_merge:7.0f} MB")
     print(f"  sharded total:               {wall_sweep + wall_merge:8.1f} s wall "
           f"(ratio {(wall_sweep + wall_merge) / wall_whole:.2f})")
     for r in records:
         shard = next((o for o in r.get("overrides", []) if o.startswith("shard=")), "?")
         print(f"  job {shard:9s} {r.get('status'):5s} {r.get('seconds', 0):8.1f} s, peak {r.get('peak_rss_mb', 0):7.0f} MB")
-    if args.kill is not None:
+    if killed:
         print(f"  killed shard {args.kill}: not among the {len(records)} job records (its process was killed)")
     print(f"  finished shards reused untouched by the rerun: {untouched} ({len(before)} features artifacts before it)")
     print(f"  merged features byte-identical to the unsharded: {same} ({len(a)} files, "
