@@ -55,6 +55,7 @@ import numpy as np  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 VENV = Path("/tmp/bench-metric-learn-venv")
+LMNN_TIMEOUT_S = 3600
 VENV_PACKAGES = ["metric-learn==0.7.0", "scikit-learn==1.7.2", "numpy"]
 N_SPLITS = 5
 # The paper's protocol (SPEC section 5): the F1 comparison is repeated over this many splits.
@@ -218,8 +219,11 @@ def run_lmnn(data, folder: Path):
     script = folder / "run_lmnn.py"
     script.write_text(LMNN_SCRIPT)
     env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1")
-    done = subprocess.run([str(python), str(script), str(folder), str(len(data))],
-                          capture_output=True, text=True, env=env, timeout=3600)
+    try:
+        done = subprocess.run([str(python), str(script), str(folder), str(len(data))],
+                              capture_output=True, text=True, env=env, timeout=LMNN_TIMEOUT_S)
+    except subprocess.TimeoutExpired:  # a row of its own, not the end of the benchmark's other rows
+        return None, f"LMNN took more than {LMNN_TIMEOUT_S} s for {len(data)} splits (timed out)"
     if done.returncode != 0:
         lines = done.stderr.strip().splitlines()
         return None, f"LMNN subprocess failed: {lines[-1] if lines else done.returncode}"
