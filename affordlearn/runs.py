@@ -25,10 +25,13 @@ from affordlearn.errors import AffordlearnError
 LOCK_FORMAT = 1
 DEFAULT_LOCK = "paper-tables.lock.json"
 #: The README sections ``readme-tables`` can write (``ablation`` needs ``evaluate ablation=true``).
-SECTIONS = ("lock", "table1", "paper-comparison", "ablation", "seeds", "table2", "figure-select", "figure-project")
+SECTIONS = ("lock", "table1", "paper-comparison", "ablation", "seeds", "table2", "transfer", "figure-select",
+            "figure-project")
 #: The ``seeds`` section when the locked report has no seeds input (no ``make paper-tables-seeds`` yet).
 NO_SEED_SWEEP = ("No seed sweep in the locked run: `make paper-tables-seeds` (after `make paper-tables`) "
                  "puts the averages here as mean \u00b1 sd over seeds, beside the paper's.\n")
+NO_TRANSFER = ("No synthetic-to-real table in the locked run: `make paper-tables` scores the model on "
+               "../shared/data/doa-rgbd when that folder exists (`affordlearn transfer captures=<labelled real folder>`).\n")
 
 
 def _when(unix: float) -> str:
@@ -170,6 +173,8 @@ def generated_sections(outputs_root: str | Path, lock: Mapping, readme_dir: Path
         f"Table 1 averages over seeds {', '.join(str(s) for s in seeds.config.get('seeds', []))} "
         f"(seeds artifact `{seeds.key}`; `make paper-tables-seeds`): mean \u00b1 sample sd, range, and the paper's "
         f"value.\n\n" + seeds.file("spread.md").read_text())
+    transfer = inputs.get("transfer")
+    sections["transfer"] = NO_TRANSFER if transfer is None else transfer_section(transfer)
     if select is not None and figures.get("select") and "figure-select" in wanted:
         name = str(figures["select"])
         rel = _copy_figure(select.file(f"figures/{name}.png"), readme_dir, f"docs/img/select_{name}.png")
@@ -180,6 +185,18 @@ def generated_sections(outputs_root: str | Path, lock: Mapping, readme_dir: Path
         sections["figure-project"] = ("| " + " | ".join(names) + " |\n|" + "---|" * len(names) + "\n| "
                                       + " | ".join(f"![{n} importance]({r})" for n, r in zip(names, rels)) + " |\n")
     return sections
+
+
+def transfer_section(transfer: artifacts.Artifact) -> str:
+    """The transfer artifact's table with one sentence saying what its cells are."""
+    counts = transfer.manifest.get("counts", {})
+    dataset = Path(str(transfer.manifest.get("notes", {}).get("captures", "the real captures"))).name
+    return (f"Trained on the synthetic data only, scored on {counts.get('captures', '?')} real captures of "
+            f"{counts.get('objects', '?')} objects (`{dataset}`; transfer artifact `{transfer.key}`), over the "
+            f"affordances with a positive and a negative real object. Cells: F1 / ROC AUC (accuracy %) "
+            "[F1 \u00b1 corrected SE over the 25 split models]; an arrow marks a significant difference to LMCA-R "
+            "(paired over splits; on the average, Wilcoxon over affordances).\n\n"
+            + transfer.file("transfer.md").read_text())
 
 
 def rewrite_readme(readme: str | Path, outputs_root: str | Path, lock: Mapping,

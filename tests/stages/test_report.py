@@ -68,7 +68,7 @@ def test_provenance_names_dataset_and_every_artifact(pipeline, artifact):
     assert artifact.manifest["notes"]["provenance"]["consistent"] is True
 
 
-def test_synthetic_to_real_section(pipeline, artifact):
+def test_synthetic_to_real_section(pipeline, artifact, tmp_path):
     from affordlearn import artifacts
     from affordlearn.analysis.figures import domain_shift_bars
     from affordlearn.stages._analysis import save_figure
@@ -93,6 +93,13 @@ def test_synthetic_to_real_section(pipeline, artifact):
     assert len(re.findall(r"!\[[^\]]*\]\(([^)]+)\)", md)) == 2 + len(re.findall(r"!\[[^\]]*\]\(([^)]+)\)",
                                                                          artifact.file("report.md").read_text()))
     assert f"| transfer | `{transfer.key}` |" in md  # in the provenance table
+    # readme-tables' transfer section is that table, said to be of those captures
+    from affordlearn import runs
+
+    sections = runs.generated_sections(pipeline["outputs"], {"report": with_transfer.key, "lock": "x", "dataset": "d"},
+                                       tmp_path, {}, wanted=())
+    assert sections["transfer"].endswith(transfer.file("transfer.md").read_text())
+    assert "10 real captures of 2 objects" in sections["transfer"] and transfer.key in sections["transfer"]
 
 
 def test_missing_input_is_a_one_line_error(tmp_path):
@@ -147,7 +154,8 @@ def test_lock_names_every_artifact_and_readme_tables_come_from_it(pipeline, arti
         assert lock["artifacts"][stage] == pipeline[stage].key, stage
     assert lock["dataset"] == expected_dataset(pipeline)
     readme = tmp_path / "README.md"
-    sections = ("lock", "table1", "paper-comparison", "ablation", "seeds", "table2", "figure-select", "figure-project")
+    sections = ("lock", "table1", "paper-comparison", "ablation", "seeds", "table2", "transfer", "figure-select",
+                "figure-project")
     readme.write_text("# Title\n\n" + "".join(
         f"before {name}\n<!-- readme-tables:{name} begin -->\nstale numbers\n<!-- readme-tables:{name} end -->\n\n"
         for name in sections))
@@ -159,6 +167,7 @@ def test_lock_names_every_artifact_and_readme_tables_come_from_it(pipeline, arti
     assert pipeline["associate"].file("table2.md").read_text() in text
     assert f"lock `{lock['lock']}`" in text and f"report `{artifact.key}`" in text
     assert runs.NO_SEED_SWEEP in text  # no `make paper-tables-seeds` behind this lock: said so
+    assert runs.NO_TRANSFER in text  # nor a transfer run
     for figure in ("docs/img/select_rolling.png", "docs/img/project_rolling.png", "docs/img/project_tool.png"):
         assert f"]({figure})" in text
         assert (tmp_path / figure).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
