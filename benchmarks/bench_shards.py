@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -54,9 +53,20 @@ def run_measured(cmd: list[str], log: Path, kill_when=None) -> tuple[float, floa
             if kill_when is not None and not killed:
                 pid = kill_when()
                 if pid:
-                    os.kill(pid, signal.SIGKILL)
-                    killed = True
-                    print(f"  killed job process {pid}", flush=True)
+                    # the job's process and everything under it: submitit's job process runs the
+                    # shard in a child, which would otherwise finish on its own
+                    try:
+                        job = psutil.Process(pid)
+                        victims = [job, *job.children(recursive=True)]
+                    except psutil.Error:
+                        victims = []
+                    for victim in victims:
+                        try:
+                            victim.send_signal(signal.SIGKILL)
+                        except psutil.Error:
+                            pass
+                    killed = bool(victims)
+                    print(f"  killed job process {pid} and {max(len(victims) - 1, 0)} below it", flush=True)
             time.sleep(0.5)
     for line in log.read_text(errors="replace").splitlines():
         if line.startswith("affordlearn") or line.startswith("  #") or line.startswith("  every"):
@@ -160,7 +170,9 @@ def main() -> None:
         shard = next((o for o in r.get("overrides", []) if o.startswith("shard=")), "?")
         print(f"  job {shard:9s} {r.get('status'):5s} {r.get('seconds', 0):8.1f} s, peak {r.get('peak_rss_mb', 0):7.0f} MB")
     if killed:
-        print(f"  killed shard {args.kill}: not among the {len(records)} job records (its process was killed)")
+        done = [r for r in records if f"shard={args.kill}" in r.get("overrides", []) and r.get("status") == "ok"]
+        print(f"  killed shard {args.kill}: " + ("yet its job record says ok (it finished before the kill)" if done
+                                                 else f"not among the {len(records)} finished job records"))
     print(f"  finished shards reused untouched by the rerun: {untouched} ({len(before)} features artifacts before it)")
     print(f"  merged features byte-identical to the unsharded: {same} ({len(a)} files, "
           f"{sum(len(v) for v in a.values()) / 2**20:.1f} MB)")
