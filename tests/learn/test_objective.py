@@ -28,6 +28,16 @@ def brute_force_objective(X, y, L, c, lam, k):
     return total + lam * np.sum(np.linalg.norm(L, axis=0))
 
 
+def central_differences(problem, X, L, c, eps=1e-6):
+    """d(problem.value(X L^T, c)) / dL by central differences, one entry of L at a time."""
+    numeric = np.zeros_like(L)
+    for index in np.ndindex(L.shape):
+        step = np.zeros_like(L)
+        step[index] = eps
+        numeric[index] = (problem.value(X @ (L + step).T, c) - problem.value(X @ (L - step).T, c)) / (2 * eps)
+    return numeric
+
+
 @pytest.mark.parametrize("n_classes, scale", [(2, 0.3), (2, 1.0), (3, 0.5)])
 def test_objective_equals_brute_force_triple_loop(n_classes, scale):
     rng = np.random.default_rng(n_classes)
@@ -49,14 +59,7 @@ def test_gradient_matches_central_differences(c):
     L = 0.4 * rng.normal(size=(3, 6))
     problem = TripletProblem(X, y, 3)
     _, gradient = lmca_objective(X, y, L, c=c, lam=0.0, n_neighbors=3, problem=problem)
-    numeric = np.zeros_like(L)
-    eps = 1e-6
-    for index in np.ndindex(L.shape):
-        step = np.zeros_like(L)
-        step[index] = eps
-        numeric[index] = (
-            problem.value(X @ (L + step).T, c) - problem.value(X @ (L - step).T, c)
-        ) / (2 * eps)
+    numeric = central_differences(problem, X, L, c)
     relative_error = np.linalg.norm(gradient - numeric) / np.linalg.norm(numeric)
     assert relative_error < 1e-6
 
@@ -245,14 +248,7 @@ def test_active_set_gradient_matches_central_differences(monkeypatch):
     weights = problem.impostor_weight
     assert np.any(weights == 1.0) and np.any(weights > 1.0)  # both kinds of pair present
     _, gradient = lmca_objective(X, y, L, c=0.8, lam=0.0, n_neighbors=3, problem=problem)
-    numeric = np.zeros_like(L)
-    eps = 1e-6
-    for index in np.ndindex(L.shape):
-        step = np.zeros_like(L)
-        step[index] = eps
-        numeric[index] = (
-            problem.value(X @ (L + step).T, 0.8) - problem.value(X @ (L - step).T, 0.8)
-        ) / (2 * eps)
+    numeric = central_differences(problem, X, L, 0.8)
     relative_error = np.linalg.norm(gradient - numeric) / np.linalg.norm(numeric)
     assert relative_error < 1e-6
 
