@@ -433,6 +433,54 @@ def _hull_area_m2(uv: np.ndarray) -> float:
     return float(cv2.contourArea(hull))
 
 
+def _inward_distance(uv: np.ndarray, hull: np.ndarray) -> np.ndarray:
+    """Signed distance (metres) of 2-d points into a convex polygon (its vertices in order, either
+    way round): positive inside, the distance to the nearest edge line; negative outside."""
+    hull = hull.reshape(-1, 2).astype(np.float64)
+    edges = np.roll(hull, -1, axis=0) - hull
+    normals = np.stack([-edges[:, 1], edges[:, 0]], axis=1) / np.linalg.norm(edges, axis=1, keepdims=True)
+    if (hull.mean(axis=0) - hull[0]) @ normals[0] < 0:  # the vertex centroid is inside: point the normals in
+        normals = -normals
+    return np.einsum("nkd,kd->nk", uv[:, None, :] - hull[None], normals).min(axis=1)
+
+
+def _walled_in(
+    xyz: np.ndarray,
+    top: np.ndarray,
+    inliers: np.ndarray,
+    *,
+    band_m: float = 0.02,
+    step_m: float = 0.01,
+    n_sectors: int = 8,
+    min_walled_sectors: int = 3,
+) -> bool:
+    """Whether the flat patch ``xyz[inliers]`` is a container's floor, not a support's top.
+
+    Round a support's top the segment falls away (the support's sides, a cloth's drape); round a
+    container's floor it rises (the walls and the rim of a pan, a tray, a bowl). Among the
+    segment's points within ``band_m`` of the patch's border or beyond it (in the plane's own
+    frame), each of ``n_sectors`` angular sectors round the patch votes "wall" when more of its
+    points lie ``step_m`` above the patch than below it. A floor has ``min_walled_sectors`` or more
+    such sectors and twice as many points above as below. Walls seen from outside show at least
+    their far half (three sectors); an object standing at one edge of a support covers a sector
+    or two, and the support's near sides, always in view from above, fall below.
+    """
+    frame = table_frame(top)
+    uv = xyz @ frame[:2].T
+    hull = cv2.convexHull(np.ascontiguousarray(uv[inliers], dtype=np.float32)).reshape(-1, 2)
+    if len(hull) < 3:
+        return False
+    band = _inward_distance(uv, hull) < band_m
+    height = height_above_plane(xyz[band], top)
+    centre = uv[inliers].mean(axis=0)
+    off = uv[band] - centre
+    sector = ((np.arctan2(off[:, 1], off[:, 0]) + np.pi) / (2 * np.pi) * n_sectors).astype(np.int64) % n_sectors
+    above = np.bincount(sector[height > step_m], minlength=n_sectors)
+    below = np.bincount(sector[height < -step_m], minlength=n_sectors)
+    walled = int(((above > below) & (above > 0)).sum())
+    return walled >= min_walled_sectors and above.sum() > 2 * below.sum()
+
+
 def support_top(
     seg: ObjectSegment,
     *,
@@ -469,6 +517,8 @@ def support_top(
     if np.median(height_above_plane(xyz[inliers], seg.plane)) < min_height_m:
         return None
     if _hull_area_m2(xyz[inliers] @ frame[:2].T) < min_area_m2:
+        return None
+    if _walled_in(xyz, top, inliers):  # a pan's or a tray's floor: the container is the object
         return None
     return top
 

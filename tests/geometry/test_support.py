@@ -68,3 +68,37 @@ def test_given_mask_keeps_the_mask_and_fits_the_plane_round_it():
     # the plane is the platform's top (the surface round the mask), so the cylinder is 12 cm tall above it
     heights = seg.xyz @ seg.plane[:3] + seg.plane[3]
     assert heights.max() == pytest.approx(0.12, abs=0.01) and heights.min() == pytest.approx(0.0, abs=0.01)
+
+
+def tray(w=0.30, d=0.22, base=0.02, wall_h=0.05, wall_t=0.01, yaw_deg=10.0):
+    """An open tray: a ``base`` thick floor plate with four walls ``wall_h`` high round it."""
+    parts = [box(w, d, base, yaw_deg=0.0)]
+    for (bw, bd, x, y) in ((w, wall_t, 0, (d - wall_t) / 2), (w, wall_t, 0, -(d - wall_t) / 2),
+                           (wall_t, d, (w - wall_t) / 2, 0), (wall_t, d, -(w - wall_t) / 2, 0)):
+        wall = box(bw, bd, base + wall_h, yaw_deg=0.0)
+        wall.translate([x, y, 0])
+        parts.append(wall)
+    mesh = parts[0]
+    for part in parts[1:]:
+        mesh += part
+    mesh.rotate(mesh.get_rotation_matrix_from_xyz((0, 0, np.deg2rad(yaw_deg))), center=(0, 0, 0))
+    return mesh
+
+
+@pytest.mark.parametrize("azimuth", [30.0, 200.0])
+def test_a_container_floor_is_not_a_support(azimuth):
+    # the tray's floor is a flat, raised, large patch like a platform's top, but walls rise round it
+    depth, truth = platform_scene(0.0001, azimuth, tray())
+    seg = segment_on_support(depth, K, seed=0)
+    assert iou(seg.mask > 0, truth) > 0.8  # the whole tray, not its walls alone
+    assert support_top(seg) is None
+
+
+@pytest.mark.parametrize("height,azimuth", [(0.05, 20.0), (0.10, 0.0)])
+def test_an_object_at_the_edge_of_a_platform_is_still_on_a_support(height, azimuth):
+    # the object rises over one stretch of the top's border: one or two sectors, not walls
+    tall_box = box(0.06, 0.06, 0.20, yaw_deg=0.0)
+    tall_box.translate([0.17, 0.0, 0.0])  # its outer face 3 cm inside the platform's edge (x = 0.2)
+    depth, truth = platform_scene(height, azimuth, tall_box)
+    seg = segment_on_support(depth, K, seed=0)
+    assert iou(seg.mask > 0, truth) > 0.8
