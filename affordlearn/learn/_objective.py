@@ -413,7 +413,18 @@ def _with_sample(active_ptr, active_index, row_class, class_bounds, sample_size)
     return ptr, index[:count].copy(), weight[:count].copy()
 
 
-@njit(cache=True, fastmath=True)
+# The two objective kernels are compiled for one signature each, eagerly. Called with a constant
+# flag from the solver's compiled iteration, numba would otherwise build literal-specialised
+# overloads (want_grad Literal[True] and Literal[False]) beside the Python callers' plain bool;
+# with fastmath those rounded differently, and which of them a process ran depended on whether
+# numba's cache was cold or warm: a fresh clone's fits differed from a warm one's in the 9th digit.
+_F2, _I2 = "float64[:, ::1]", "int64[:, ::1]"
+_ACTIVE_SET_SIGNATURE = (f"float64({_F2}, {_I2}, float64[::1], int64[::1], int64[::1], float64[::1], "
+                         f"float64, boolean, {_F2})")
+_ALL_PAIRS_SIGNATURE = f"float64({_F2}, {_I2}, float64[::1], int64[::1], int64[::1], float64, boolean, {_F2})"
+
+
+@njit(_ACTIVE_SET_SIGNATURE, cache=True, fastmath=True)
 def _active_set_kernel(Z, targets, weights, impostor_ptr, impostor_index, impostor_weight, c,
                        want_grad, gz):
     """:func:`_objective_kernel` with the push term over the listed (point, impostor) pairs:
@@ -483,7 +494,7 @@ def _active_set_kernel(Z, targets, weights, impostor_ptr, impostor_index, impost
     return pull + c * push
 
 
-@njit(cache=True, fastmath=True)
+@njit(_ALL_PAIRS_SIGNATURE, cache=True, fastmath=True)
 def _objective_kernel(Z, targets, weights, class_bounds, row_class, c, want_grad, gz):
     """Pull + c * push at Z; with `want_grad`, add ``G @ Z`` into `gz`.
 
