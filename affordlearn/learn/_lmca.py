@@ -395,32 +395,6 @@ class LMCA(ClassNamePrefixFeaturesOutMixin, TransformerMixin, _BaseLMCA):
     True
     """
 
-    def __init__(
-        self,
-        n_components=3,
-        n_neighbors=3,
-        c=1.0,
-        lam="auto",
-        max_iter=100,
-        tol=1e-5,
-        init="pca",
-        warm_start=False,
-        impostors="auto",
-        random_state=None,
-    ):
-        super().__init__(
-            n_components=n_components,
-            n_neighbors=n_neighbors,
-            c=c,
-            lam=lam,
-            max_iter=max_iter,
-            tol=tol,
-            init=init,
-            warm_start=warm_start,
-            impostors=impostors,
-            random_state=random_state,
-        )
-
     @_fit_context(prefer_skip_nested_validation=True)
     def fit(self, X, y):
         """Learn the map from training data.
@@ -491,32 +465,6 @@ class LMCAClassifier(ClassifierMixin, _BaseLMCA):
     >>> float(clf.score(X, y)) > 0.9
     True
     """
-
-    def __init__(
-        self,
-        n_components=3,
-        n_neighbors=3,
-        c=1.0,
-        lam="auto",
-        max_iter=100,
-        tol=1e-5,
-        init="pca",
-        warm_start=False,
-        impostors="auto",
-        random_state=None,
-    ):
-        super().__init__(
-            n_components=n_components,
-            n_neighbors=n_neighbors,
-            c=c,
-            lam=lam,
-            max_iter=max_iter,
-            tol=tol,
-            init=init,
-            warm_start=warm_start,
-            impostors=impostors,
-            random_state=random_state,
-        )
 
     @_fit_context(prefer_skip_nested_validation=True)
     def fit(self, X, y):

@@ -413,6 +413,40 @@ def _with_sample(active_ptr, active_index, row_class, class_bounds, sample_size)
     return ptr, index[:count].copy(), weight[:count].copy()
 
 
+@njit(cache=True, fastmath=True)
+def _pull_and_thresholds(Z, targets, weights, threshold):
+    """The pull term ``sum_i w_i sum_m ||z_i - z_targets[i, m]||^2``; fills
+    ``threshold[i, m]`` with that squared distance + 1 (an impostor closer than it
+    violates the margin). Compiled into both objective kernels."""
+    n, d = Z.shape
+    pull = 0.0
+    for i in range(n):
+        for m in range(targets.shape[1]):
+            j = targets[i, m]
+            dist = 0.0
+            for a in range(d):
+                diff = Z[i, a] - Z[j, a]
+                dist += diff * diff
+            pull += weights[i] * dist
+            threshold[i, m] = dist + 1.0
+    return pull
+
+
+@njit(cache=True, fastmath=True)
+def _add_target_pairs(Z, targets, weights, target_coef, gz):
+    """Add the target pairs' part of ``G @ Z`` into `gz`: pair (i, targets[i, m]) has
+    coefficient ``w_i + target_coef[i, m]`` (the pull and the hinges it is the margin of)."""
+    n, d = Z.shape
+    for i in range(n):
+        for m in range(targets.shape[1]):
+            j = targets[i, m]
+            coef = weights[i] + target_coef[i, m]
+            for a in range(d):
+                g = coef * (Z[i, a] - Z[j, a])
+                gz[i, a] += g
+                gz[j, a] -= g
+
+
 # The two objective kernels are compiled for one signature each, eagerly. Called with a constant
 # flag from the solver's compiled iteration, numba would otherwise build literal-specialised
 # overloads (want_grad Literal[True] and Literal[False]) beside the Python callers' plain bool;
@@ -435,16 +469,7 @@ def _active_set_kernel(Z, targets, weights, impostor_ptr, impostor_index, impost
     k = targets.shape[1]
     threshold = np.empty((n, k))
     target_coef = np.zeros((n, k))
-    pull = 0.0
-    for i in range(n):
-        for m in range(k):
-            j = targets[i, m]
-            dist = 0.0
-            for a in range(d):
-                diff = Z[i, a] - Z[j, a]
-                dist += diff * diff
-            pull += weights[i] * dist
-            threshold[i, m] = dist + 1.0
+    pull = _pull_and_thresholds(Z, targets, weights, threshold)
     push = 0.0
     if c != 0.0:
         slopes_m = np.empty(k)  # sum over i's impostors of v_p h'(margin_m), per target m
@@ -483,14 +508,7 @@ def _active_set_kernel(Z, targets, weights, impostor_ptr, impostor_index, impost
             for m in range(k):
                 target_coef[i, m] = c * w_i * slopes_m[m]
     if want_grad:
-        for i in range(n):
-            for m in range(k):
-                j = targets[i, m]
-                coef = weights[i] + target_coef[i, m]
-                for a in range(d):
-                    g = coef * (Z[i, a] - Z[j, a])
-                    gz[i, a] += g
-                    gz[j, a] -= g
+        _add_target_pairs(Z, targets, weights, target_coef, gz)
     return pull + c * push
 
 
@@ -516,19 +534,11 @@ def _objective_kernel(Z, targets, weights, class_bounds, row_class, c, want_grad
     ZT = np.ascontiguousarray(Z.T)
     # threshold[m, i] = ||z_i - z_T[i,m]||^2 + 1: impostor l violates it by
     # threshold - ||z_i - z_l||^2 when that is positive.
-    threshold = np.empty((k, n))
+    threshold_nk = np.empty((n, k))
+    pull = _pull_and_thresholds(Z, targets, weights, threshold_nk)
+    threshold = np.ascontiguousarray(threshold_nk.T)
     target_coef = np.zeros((k, n))  # c * sum_l w_i h'(margin) per target pair
     gzT = np.zeros((d, n))
-    pull = 0.0
-    for i in range(n):
-        for m in range(k):
-            j = targets[i, m]
-            dist = 0.0
-            for a in range(d):
-                diff = ZT[a, i] - ZT[a, j]
-                dist += diff * diff
-            pull += weights[i] * dist
-            threshold[m, i] = dist + 1.0
     push = 0.0
     if c != 0.0:
         longest = 0
@@ -604,16 +614,9 @@ def _objective_kernel(Z, targets, weights, class_bounds, row_class, c, want_grad
                             gzT[a, i] += total
     if want_grad:
         for i in range(n):
-            for m in range(k):
-                j = targets[i, m]
-                coef = weights[i] + target_coef[m, i]
-                for a in range(d):
-                    g = coef * (ZT[a, i] - ZT[a, j])
-                    gzT[a, i] += g
-                    gzT[a, j] -= g
-        for i in range(n):
             for a in range(d):
                 gz[i, a] += gzT[a, i]
+        _add_target_pairs(Z, targets, weights, np.ascontiguousarray(target_coef.T), gz)
     return pull + c * push
 
 

@@ -37,6 +37,18 @@ def _sorted_lams(lams):
     return lams, order
 
 
+def _class_sorted_problem(X, y, n_neighbors, n_components, impostors):
+    """Validated samples sorted by class, their :class:`TripletProblem` and the checked
+    n_components: the common start of :func:`lmca_path` and :func:`lmca_lam_max`."""
+    X, y = check_X_y(X, y, dtype=np.float64, ensure_min_samples=2)
+    _, y_index, _ = encode_labels(y, n_neighbors)
+    n_components = check_n_components(n_components, X.shape[1])
+    check_not_constant(X)
+    X_sorted, y_sorted = sort_by_class(X, y_index)
+    problem = TripletProblem(X_sorted, y_sorted, n_neighbors, resolve_impostors(impostors, X.shape[0]))
+    return X_sorted, problem, n_components
+
+
 def lmca_path(
     X,
     y,
@@ -74,31 +86,25 @@ def lmca_path(
     components : ndarray of shape (len(lams), n_components, n_features)
         ``components[i]`` is the solution for ``lams[i]`` (the given order).
     """
-    X, y = check_X_y(X, y, dtype=np.float64, ensure_min_samples=2)
     lams, order = _sorted_lams(lams)
-    _, y_index, _ = encode_labels(y, n_neighbors)
-    n_components = check_n_components(n_components, X.shape[1])
-    check_not_constant(X)
-    X_sorted, y_sorted = sort_by_class(X, y_index)
     with single_blas_thread():
-        problem = TripletProblem(X_sorted, y_sorted, n_neighbors,
-                                 resolve_impostors(impostors, X.shape[0]))
+        X_sorted, problem, n_components = _class_sorted_problem(X, y, n_neighbors, n_components, impostors)
         cold = init_components is None
         if cold:
             direction = pca_components(X_sorted, n_components)
             start = cold_start(X_sorted, problem, direction, c=c, lam=lams[order[0]])
         else:
             start = np.asarray(init_components, dtype=float)
-            if start.shape != (n_components, X.shape[1]):
+            if start.shape != (n_components, X_sorted.shape[1]):
                 raise ValueError(
                     f"init_components has shape {start.shape}; expected "
-                    f"({n_components}, {X.shape[1]})"
+                    f"({n_components}, {X_sorted.shape[1]})"
                 )
         results = solve_path(
             X_sorted, problem, start, c=c, lams=lams[order], max_iter=max_iter, tol=tol,
             cold=cold,
         )
-    out = np.empty((lams.size, n_components, X.shape[1]))
+    out = np.empty((lams.size, n_components, X_sorted.shape[1]))
     out[order] = np.stack([result.components for result in results])
     return out
 
@@ -142,14 +148,8 @@ def lmca_lam_max(X, y, *, c=1.0, n_components=3, n_neighbors=3, impostors="auto"
     -------
     lam_max : float
     """
-    X, y = check_X_y(X, y, dtype=np.float64, ensure_min_samples=2)
-    _, y_index, _ = encode_labels(y, n_neighbors)
-    n_components = check_n_components(n_components, X.shape[1])
-    check_not_constant(X)
-    X_sorted, y_sorted = sort_by_class(X, y_index)
     with single_blas_thread():
-        problem = TripletProblem(X_sorted, y_sorted, n_neighbors,
-                                 resolve_impostors(impostors, X.shape[0]))
+        X_sorted, problem, n_components = _class_sorted_problem(X, y, n_neighbors, n_components, impostors)
         direction = pca_components(X_sorted, n_components)
         return lam_max_at_start(X_sorted, problem, direction, c=float(c))
 
