@@ -186,6 +186,23 @@ def code_digest(stage: str, package_root: Path = PACKAGE_ROOT) -> str:
     return h.hexdigest()[:KEY_LENGTH]
 
 
+def check_code_unchanged(stage: str, package_root: Path = PACKAGE_ROOT) -> None:
+    """Refuse to finish a stage whose source changed while it ran.
+
+    The key (and the manifest) name the code digest taken when the stage started; a checkout
+    edited, merged into or switched during a long build would otherwise leave an artifact whose
+    key claims code it did not run, and a later run of either version would trust it.
+    """
+    started = code_digest(stage, Path(package_root))
+    now = code_digest.__wrapped__(stage, Path(package_root))
+    if now != started:
+        raise AffordlearnError(
+            f"{stage}: affordlearn's source under {package_root} changed while the stage ran (code digest "
+            f"{started} at the start, {now} at the end); nothing was written: rerun it on a checkout "
+            "nothing edits meanwhile"
+        )
+
+
 def compute_key(stage: str, config: Mapping, inputs: Mapping[str, "Artifact"],
                 package_root: Path = PACKAGE_ROOT) -> str:
     """Short hash over (stage, effective config, input keys, package version, stage's code)."""
@@ -514,7 +531,8 @@ def produce(
     purpose = cfg.get("purpose")
     if purpose:
         config = {**config, "purpose": str(purpose)}
-    key = compute_key(stage, config, inputs)
+    package_root = PACKAGE_ROOT  # read at call time (a test points it at a copy of the package)
+    key = compute_key(stage, config, inputs, package_root=package_root)
     stage_root = outputs_root / stage
     final = stage_root / key
     force = bool(cfg.get("force", False))
@@ -552,6 +570,7 @@ def produce(
         _write_hydra_record(staging_dir, cfg)
         build(staging)
         finished = time.time()
+        check_code_unchanged(stage, package_root)
         pkg_logger.removeHandler(file_handler)
         file_handler.close()
         files = {}
@@ -570,9 +589,9 @@ def produce(
             "config": effective_config(config),
             "inputs": described,
             "files": files,
-            "code": {"digest": code_digest(stage),
-                     "modules": [p.relative_to(PACKAGE_ROOT).as_posix()
-                                 for p in module_closure(f"affordlearn.stages.{stage}")]},
+            "code": {"digest": code_digest(stage, package_root),
+                     "modules": [p.relative_to(package_root).as_posix()
+                                 for p in module_closure(f"affordlearn.stages.{stage}", package_root)]},
             "versions": _library_versions(),
             # What the bytes depend on across machines (SIMD kernels, BLAS build, versions).
             "machine": machine_fingerprint(),

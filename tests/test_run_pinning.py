@@ -121,3 +121,26 @@ def test_readme_real_data_chain_after_another_dataset_uses_the_right_dataset(tmp
         train = artifacts.produce(_cfg(tmp_path), "train", config={}, inputs={"features": features}, build=lambda o: None)
     assert f"train: input features {a.key} (dataset: /data/A)" in caplog.text
     assert train.manifest["inputs"]["features"]["dataset"] == "/data/A"
+
+
+def test_a_stage_whose_source_changes_while_it_runs_writes_nothing(tmp_path, monkeypatch):
+    copy = tmp_path / "pkg" / "affordlearn"
+    shutil.copytree(artifacts.PACKAGE_ROOT, copy, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+    monkeypatch.setattr(artifacts, "PACKAGE_ROOT", copy)
+    artifacts.code_digest.cache_clear()
+    out = tmp_path / "out"
+    kept = artifacts.produce(_cfg(out), "ingest", config={"v": 1}, build=lambda o: (o.dir / "a.txt").write_text("1"))
+    assert kept.manifest["code"]["digest"] == artifacts.code_digest("ingest", copy)
+
+    def edit_the_source(staging):
+        (staging.dir / "a.txt").write_text("2")
+        stage_module = copy / "stages" / "ingest.py"  # e.g. a merge into the checkout mid-run
+        stage_module.write_text(stage_module.read_text() + "\n# edited\n")
+
+    with pytest.raises(AffordlearnError, match=r"ingest: affordlearn's source .* changed while the stage ran"):
+        artifacts.produce(_cfg(out, force=True), "ingest", config={"v": 1}, build=edit_the_source)
+    # the complete artifact built before is untouched, and no staging folder is left behind
+    assert (kept.path / "a.txt").read_text() == "1" and artifacts.read_manifest(kept.path) is not None
+    assert sorted(p.name for p in (out / "ingest").iterdir() if p.name != artifacts.USED_DIR) == [kept.key]
+    artifacts.code_digest.cache_clear()  # the edited copy hashes differently from now on
+    assert artifacts.compute_key("ingest", {"v": 1}, {}, package_root=copy) != kept.key
