@@ -170,7 +170,7 @@ def check_lmca(lmca: Mapping[str, Any], prefix: str = "lmca") -> None:
 
     from affordlearn.learn import LMCACV
 
-    names = ("n_components", "n_neighbors", "max_iter", "cv_max_iter", "tol", "n_lams", "eps")
+    names = ("n_components", "n_neighbors", "max_iter", "cv_max_iter", "tol", "n_lams", "eps", "selection")
     params = {k: lmca[k] for k in names if k in lmca}
     for grid in ("cs", "lams"):
         if grid not in lmca or (grid == "lams" and lmca[grid] is None):

@@ -38,7 +38,7 @@ def standardise_split(X: np.ndarray, train_mask: np.ndarray) -> tuple[np.ndarray
 #: The ``lmca`` config keys: LMCACV's parameters the pipeline exposes (the CV folds and the
 #: seed are the stage's). Their defaults are LMCACV's own (stages/train.py builds the config
 #: group from them), so the class and the config cannot disagree.
-LMCA_CONFIG_KEYS = ("n_components", "n_neighbors", "cs", "lams", "n_lams", "eps", "max_iter",
+LMCA_CONFIG_KEYS = ("n_components", "n_neighbors", "cs", "lams", "n_lams", "eps", "selection", "max_iter",
                     "cv_max_iter", "tol")
 
 

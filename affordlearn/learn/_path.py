@@ -210,10 +210,11 @@ class LMCACV(TransformerMixin, ClassifierMixin, BaseEstimator):
     once, the penalties of each ``c`` are solved as one warm-started path
     (ascending) and every solution is scored on the held-out part: by default the
     F1 of k-NN in its projected space (F1 of the second class for binary labels,
-    macro F1 otherwise), else by ``scoring``. The chosen pair is the most
-    regularised one (largest ``lam / c``) whose mean score is within one standard
-    error of the best (see ``_choose``), unless ``refit`` is a callable; it is
-    refitted on all the data by a fresh :class:`LMCAClassifier` (``best_estimator_``).
+    macro F1 otherwise), else by ``scoring``. The chosen pair is the one with the
+    best mean score (``selection="best"``, as GridSearchCV) or the most regularised
+    one within one standard error of it (``"one_se"``, see ``_choose``), unless
+    ``refit`` is a callable; it is refitted on all the data by a fresh
+    :class:`LMCAClassifier` (``best_estimator_``).
 
     Default grid. ``lam_max`` at the start point is 2-3 decades above the useful
     penalties, because the push term falls sharply as the map separates the
@@ -240,6 +241,13 @@ class LMCACV(TransformerMixin, ClassifierMixin, BaseEstimator):
     scoring : str, callable or None, default=None
         A scikit-learn scorer (name or ``scorer(estimator, X, y)``) applied to an
         :class:`LMCAClassifier` holding each solution; None: the F1 described above.
+    selection : {"best", "one_se"}, default="best"
+        How the pair is chosen from the mean scores: the best (GridSearchCV's and
+        LassoCV's rule), or the most regularised within one standard error of the
+        best (ESL 7.10: sparser maps). On the paper's 23 affordances x 25 splits the
+        best mean kept 37 % of the columns at mean F1 0.762, the one-SE rule 23 % at
+        0.754 (SVM 0.757): the rule traded accuracy for sparsity the folds cannot
+        tell apart.
     refit : bool or callable, default=True
         Refit the chosen pair on all the data. A callable takes ``cv_results_`` and
         returns the index of the pair to choose (GridSearchCV's convention). With
@@ -290,6 +298,7 @@ class LMCACV(TransformerMixin, ClassifierMixin, BaseEstimator):
         "eps": [Interval(Real, 0, 1, closed="neither")],
         "cv": ["cv_object"],
         "scoring": [str, callable, None],
+        "selection": [StrOptions({"best", "one_se"})],
         "refit": ["boolean", callable],
         "n_jobs": [Integral, None],
         "n_components": [Interval(Integral, 1, None, closed="left"), None],
@@ -309,6 +318,7 @@ class LMCACV(TransformerMixin, ClassifierMixin, BaseEstimator):
         eps=1e-3,
         cv=5,
         scoring=None,
+        selection="best",
         refit=True,
         n_jobs=None,
         n_components=3,
@@ -325,6 +335,7 @@ class LMCACV(TransformerMixin, ClassifierMixin, BaseEstimator):
         self.eps = eps
         self.cv = cv
         self.scoring = scoring
+        self.selection = selection
         self.refit = refit
         self.n_jobs = n_jobs
         self.n_components = n_components
@@ -396,7 +407,7 @@ class LMCACV(TransformerMixin, ClassifierMixin, BaseEstimator):
         if callable(self.refit):
             best = int(self.refit(self.cv_results_))
         else:
-            best = int(np.ravel_multi_index(self._choose(fold_score, cs, self.lams_),
+            best = int(np.ravel_multi_index(self._choose(fold_score, cs, self.lams_, self.selection),
                                             fold_score.shape[:2]))
         self.best_index_ = best
         self.best_params_ = dict(self.cv_results_["params"][best])
@@ -461,10 +472,12 @@ class LMCACV(TransformerMixin, ClassifierMixin, BaseEstimator):
         return results
 
     @staticmethod
-    def _choose(fold_score, cs, lams):
-        """The one-standard-error rule (Hastie et al., ESL 7.10), towards sparsity.
+    def _choose(fold_score, cs, lams, selection="one_se"):
+        """The pair with the best mean score (``selection="best"``; of equal means the
+        first in grid order: the first c, then down from lam_max), or by the one-standard-error
+        rule (Hastie et al., ESL 7.10), towards sparsity (``"one_se"``).
 
-        Among the pairs whose mean score is within one standard error (over folds)
+        One SE: among the pairs whose mean score is within one standard error (over folds)
         of the best mean score, take the most regularised: the largest lam / c,
         then the largest lam, then the smallest c. Mean scores of neighbouring grid
         points differ by less than their fold-to-fold noise, and the point of
@@ -474,6 +487,8 @@ class LMCACV(TransformerMixin, ClassifierMixin, BaseEstimator):
         lams = np.broadcast_to(np.asarray(lams, dtype=float), fold_score.shape[:2])
         mean = fold_score.mean(axis=2)
         best = np.unravel_index(np.argmax(mean), mean.shape)
+        if selection == "best":
+            return tuple(int(v) for v in best)
         standard_error = fold_score[best].std() / np.sqrt(fold_score.shape[2])
         candidates = np.argwhere(mean >= mean[best] - standard_error - 1e-12)
 

@@ -65,10 +65,7 @@ def test_cv_results_are_consistent(planted_cv):
     mean = results["mean_test_score"]
     assert results["rank_test_score"][np.argmax(mean)] == 1
     assert np.all((results["rank_test_score"] == 1) == (mean == mean.max()))
-    standard_error = fold_score[np.argmax(mean)].std() / np.sqrt(5)
-    within = mean >= mean.max() - standard_error - 1e-12
-    ratio = results["param_lam"] / results["param_c"]
-    assert cv.best_lam_ / cv.best_c_ == pytest.approx(ratio[within].max())
+    assert cv.best_index_ == int(np.argmax(mean))  # selection="best": the best mean score
     assert results["params"][cv.best_index_] == cv.best_params_ == {"c": cv.best_c_,
                                                                     "lam": cv.best_lam_}
     assert mean[cv.best_index_] == cv.best_score_
@@ -240,3 +237,20 @@ def test_active_set_fit_is_within_001_f1_of_the_exact_solver():
     assert f1_exact > 0.85  # a problem the map solves, not two failures that agree
     assert abs(f1_active - f1_exact) <= 0.01
     assert active.n_iter_ < 140  # converged on its final active set, not stopped by max_iter
+
+
+def test_selection_best_takes_the_best_mean_and_one_se_the_sparsest_within_one_se():
+    # 1 c x 3 lambdas (descending, as the grid), 4 folds: lambda 100 is best on average, 1000 is
+    # within one SE of it, 10 000 is not
+    fold_score = np.array([[[0.70, 0.74, 0.76, 0.72],     # lam 1000: mean 0.73
+                            [0.76, 0.72, 0.78, 0.74],     # lam 100: mean 0.75 (best), SE 0.0129
+                            [0.60, 0.62, 0.61, 0.63]]])   # lam 10: mean 0.615
+    lams = np.array([[1000.0, 100.0, 10.0]])
+    assert LMCACV._choose(fold_score, np.array([1.0]), lams, "best") == (0, 1)
+    assert LMCACV._choose(fold_score, np.array([1.0]), lams, "one_se") == (0, 1)  # 0.73 < 0.75 - 0.0129
+    wider = fold_score.copy()
+    wider[0, 1] = [0.80, 0.68, 0.82, 0.70]  # same mean 0.75, SE 0.0300: lam 1000 is now within one SE
+    assert LMCACV._choose(wider, np.array([1.0]), lams, "best") == (0, 1)
+    assert LMCACV._choose(wider, np.array([1.0]), lams, "one_se") == (0, 0)
+    with pytest.raises(ValueError, match="selection"):
+        LMCACV(selection="median").fit(np.eye(8), np.repeat([0, 1], 4))
