@@ -21,6 +21,8 @@ import numpy as np
 from sklearn.svm import SVC
 
 from affordlearn.evaluation.metrics import f1_score
+# one kNN vote: LMCAClassifier's neighbour order (distance, then index) and tally
+from affordlearn.learn._lmca import k_nearest_by_distance_then_index, nearest_vote_shares
 
 
 def pca_basis(X: np.ndarray, n_components: int) -> tuple[np.ndarray, np.ndarray]:
@@ -65,8 +67,8 @@ def knn_vote_share(sqdist: np.ndarray, y_train: np.ndarray, k: int) -> np.ndarra
     Ties in distance are broken by training index (stable sort), so results are reproducible.
     """
     k = min(int(k), sqdist.shape[1])
-    nearest = np.argsort(sqdist, axis=1, kind="stable")[:, :k]
-    return np.asarray(y_train, dtype=float)[nearest].mean(axis=1)
+    labels = np.asarray(y_train).astype(np.int64)[k_nearest_by_distance_then_index(sqdist, k)]
+    return nearest_vote_shares(labels, 2)[:, 1]
 
 
 def squared_distances(A: np.ndarray, B: np.ndarray) -> np.ndarray:

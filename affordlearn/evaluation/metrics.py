@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from affordlearn.learn._path import f1_from_counts  # one F1: LMCACV's folds score with it too
+
 SCORE_NAMES = ("f1", "accuracy", "precision", "recall")
 
 
@@ -27,12 +29,7 @@ def confusion_counts(y_true: np.ndarray, y_pred: np.ndarray) -> tuple[int, int, 
 def f1_score(y_true: np.ndarray, y_pred: np.ndarray) -> float:
     """F1 of the positive class: 2 TP / (2 TP + FP + FN), 0 when that is 0/0."""
     tp, fp, fn, _ = confusion_counts(y_true, y_pred)
-    return _f1(tp, fp, fn)
-
-
-def _f1(tp: int, fp: int, fn: int) -> float:
-    denom = 2 * tp + fp + fn
-    return 2.0 * tp / denom if denom else 0.0
+    return f1_from_counts(tp, fp, fn)
 
 
 def binary_scores(y_true: np.ndarray, y_pred: np.ndarray) -> dict[str, float]:
@@ -40,7 +37,7 @@ def binary_scores(y_true: np.ndarray, y_pred: np.ndarray) -> dict[str, float]:
     tp, fp, fn, tn = confusion_counts(y_true, y_pred)
     n = tp + fp + fn + tn
     return {
-        "f1": _f1(tp, fp, fn),
+        "f1": f1_from_counts(tp, fp, fn),
         "accuracy": (tp + tn) / n if n else 0.0,
         "precision": tp / (tp + fp) if (tp + fp) else 0.0,
         "recall": tp / (tp + fn) if (tp + fn) else 0.0,

@@ -156,7 +156,13 @@ def knn_vote_share(Z_train, y_train, Z_query, n_neighbors, n_classes):
         diff = Z_query[start:start + block, None, :] - Z_train[None, :, :]
         dist = np.einsum("qtd,qtd->qt", diff, diff)
         nearest[start:start + block] = k_nearest_by_distance_then_index(dist, k)
-    labels = y_train[nearest]
+    return nearest_vote_shares(y_train[nearest], n_classes)
+
+
+def nearest_vote_shares(labels, n_classes):
+    """Share of each class among every row of `labels` (n_query x k, int in [0, n_classes)):
+    the k-NN vote once the neighbours are found (also the evaluation's kNN baselines' vote)."""
+    n_query, k = labels.shape
     flat = (np.arange(n_query)[:, None] * n_classes + labels).reshape(-1)
     votes = np.bincount(flat, minlength=n_query * n_classes).reshape(n_query, n_classes)
     return votes / k

@@ -109,6 +109,12 @@ def lmca_path(
     return out
 
 
+def f1_from_counts(true_pos, false_pos, false_neg):
+    """F1 = 2 TP / (2 TP + FP + FN); 0 when that is 0/0 (also the evaluation's F1)."""
+    denom = 2 * true_pos + false_pos + false_neg
+    return 2.0 * true_pos / denom if denom else 0.0
+
+
 def f1_score_index(y_true, y_pred, n_classes):
     """F1 of class 1 for two classes, macro F1 otherwise (integer labels).
 
@@ -120,8 +126,7 @@ def f1_score_index(y_true, y_pred, n_classes):
         true_pos = np.sum((y_pred == label) & (y_true == label))
         predicted = np.sum(y_pred == label)
         actual = np.sum(y_true == label)
-        denom = predicted + actual
-        scores.append(2.0 * true_pos / denom if denom > 0 else 0.0)
+        scores.append(f1_from_counts(true_pos, predicted - true_pos, actual - true_pos))
     return float(np.mean(scores))
 
 
