@@ -13,10 +13,16 @@ threshold: 0.5           # LMCA-R and kNN call a capture positive when the mean 
 domain_shift_folds: 5    # object-grouped folds of the synthetic-vs-real diagnostic per feature group
 vote: balanced           # balanced: each k-NN vote (LMCA-R and kNN) weighs 1 / its class's training size, since the
                          # real captures' share of positives is unknown; plain: the paper's majority of the k votes
+lmca_score: soft         # how every LMCA-R row scores a capture. soft: each synthetic training capture votes with
+                         # exp(-d^2) in the learnt space (d in units of LMCA-R's margin), the classes' weights
+                         # averaged over their sizes: a continuous score, so ROC AUC can rank; vote: the k-NN
+                         # vote share as predict gives it (balanced as `vote` says). Positive at `threshold`.
 baselines: [knn, svm, cnn_svm]   # the baselines scored beside LMCA-R (fitted on each split, CV-chosen PCA)
 shared_groups:           # LMCA-R, shared groups (an extra row): the feature groups synthetic and real captures
   max_shift_auc: 0.8     # share, i.e. whose synthetic-vs-real AUC (domain_shift.csv, no labels) is at most this;
                          # LMCA-R cross-validated on them over the same splits as train; null: off
+  cnn_components: 16     # and the first this many principal components of the CNN embedding (CNN-SVM's input,
+                         # axes fitted on each split's synthetic training captures) as further columns; 0: off
 validation:              # LMCA-R, real-validated (an extra row): off when folds = 0
   folds: 0               # k >= 2: real objects dealt into k folds (seeded); each fold is scored by the
                          # choice that did best on the other folds' objects, never on its own

@@ -185,12 +185,15 @@ def lmca_vote_share(
     scaler_scale: np.ndarray,
     n_neighbors: int,
     balanced: bool = False,
+    score: str = "vote",
 ) -> np.ndarray:
     """Share of the k nearest training captures, in one split's learnt space, that are positive.
 
     The training captures and the new ones are standardised with that split's scaler and
     projected by its L; the classifier of the paper is the majority of these k votes.
     ``balanced``: each vote weighs one over its class's size (:func:`balanced_vote_share`).
+    ``score="soft"``: every training capture votes with weight exp(-d^2) instead
+    (:func:`soft_vote_share`, always class-balanced; ``n_neighbors`` and ``balanced`` unused).
 
     Returns
     -------
@@ -199,8 +202,31 @@ def lmca_vote_share(
     scale = np.where(np.asarray(scaler_scale) == 0.0, 1.0, scaler_scale)
     Z_train = ((X_train - scaler_mean) / scale) @ np.asarray(L).T
     Z_new = ((X_new - scaler_mean) / scale) @ np.asarray(L).T
-    share = knn_vote_share(squared_distances(Z_new, Z_train), y_train, n_neighbors)
+    sqdist = squared_distances(Z_new, Z_train)
+    if score == "soft":
+        return soft_vote_share(sqdist, y_train)
+    share = knn_vote_share(sqdist, y_train, n_neighbors)
     return balanced_vote_share(share, y_train) if balanced else share
+
+
+def soft_vote_share(sqdist: np.ndarray, y_train: np.ndarray) -> np.ndarray:
+    """Class-balanced soft neighbour vote: P(positive) when every training capture j votes with exp(-d_j^2).
+
+    A k-NN vote share takes only k + 1 values, so it ranks new captures coarsely (many ties, a
+    poor ROC AUC) even where the learnt space orders them well. In LMCA-R's space distances are
+    in units of its margin (the hinge of Eq. 3 is 1 in squared distance), so exp(-d^2) has a
+    natural scale: it is NCA's stochastic neighbour weight (Goldberger et al. 2004). Each class's
+    weights are averaged over its training size, as :func:`balanced_vote_share` does for votes,
+    since the new captures' share of positives is unknown. Rows of ``sqdist`` are queries.
+    """
+    y_train = np.asarray(y_train, dtype=bool)
+    if not y_train.any() or y_train.all():
+        return np.full(sqdist.shape[0], float(y_train.all()))
+    # shifting each row by its smallest distance keeps the largest weight at 1 (no underflow)
+    weight = np.exp(-(sqdist - sqdist.min(axis=1, keepdims=True)))
+    pos = weight[:, y_train].mean(axis=1)
+    neg = weight[:, ~y_train].mean(axis=1)
+    return pos / (pos + neg)
 
 
 def balanced_vote_share(share: np.ndarray, y_train: np.ndarray) -> np.ndarray:
@@ -263,10 +289,12 @@ def lmca_refit_share(
     c: float,
     lam: float,
     seed: int,
+    score: str = "vote",
 ) -> np.ndarray:
-    """LMCA-R fitted once on every row of X at (c, lambda); the k-NN vote share of ``X_new`` in its space.
+    """LMCA-R fitted once on every row of X at (c, lambda); the vote share of ``X_new`` in its space.
 
-    The scaler is fitted on X (all of the training data); ``model`` is the ``lmca`` config.
+    The scaler is fitted on X (all of the training data); ``model`` is the ``lmca`` config;
+    ``score``: the plain k-NN vote or the soft vote (:func:`lmca_vote_share`).
     """
     from affordlearn.learn import LMCAClassifier
 
@@ -275,4 +303,4 @@ def lmca_refit_share(
     clf = LMCAClassifier(c=float(c), lam=float(lam), random_state=int(seed), **_lmca_kwargs(model))
     clf.fit(scaler.transform(X), y.astype(int))
     return lmca_vote_share(X, y, X_new, np.asarray(clf.components_, dtype=float), scaler.mean_, scaler.scale_,
-                           int(model["n_neighbors"]))
+                           int(model["n_neighbors"]), score=score)

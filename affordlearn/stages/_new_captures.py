@@ -62,11 +62,13 @@ def split_vote_shares(
     model: dict[str, np.ndarray],
     n_neighbors: int,
     balanced: bool = False,
+    score: str = "vote",
 ) -> dict[int, np.ndarray]:
     """Split -> the kNN vote share of each new capture in that split's learnt space (trained splits only).
 
     ``balanced``: the votes weigh one over their class's training size
-    (:func:`~affordlearn.evaluation.protocol.balanced_vote_share`)."""
+    (:func:`~affordlearn.evaluation.protocol.balanced_vote_share`); ``score="soft"``: the soft vote
+    of every training capture instead (:func:`~affordlearn.evaluation.protocol.soft_vote_share`)."""
     shares = {}
     for s, st in enumerate(str(s) for s in model["status"]):
         L = model["L"][s]
@@ -75,7 +77,7 @@ def split_vote_shares(
         train = model["train"][s]
         shares[s] = lmca_vote_share(X_train[train], model["y"][train], X_new, L,
                                     model["scaler_mean"][s], model["scaler_scale"][s], n_neighbors,
-                                    balanced=balanced)
+                                    balanced=balanced, score=score)
     return shares
 
 

@@ -36,6 +36,7 @@ from omegaconf import DictConfig, OmegaConf
 from affordlearn import artifacts, files
 from affordlearn.errors import AffordlearnError
 from affordlearn.evaluation import transfer as tr
+from affordlearn.evaluation.baselines import pca_basis
 from affordlearn.evaluation.protocol import (
     balanced_vote_share,
     baseline_transfer_split,
@@ -87,34 +88,54 @@ def real_labels(labels: pd.DataFrame, trained: list[str], labels_path) -> tuple[
 
 
 def _validation_job(item: dict[str, Any], X: np.ndarray, X_val: np.ndarray, y: dict[str, np.ndarray],
-                    y_val: dict[str, np.ndarray], objects_val: np.ndarray, model: dict[str, Any], seed: int) -> float:
+                    y_val: dict[str, np.ndarray], objects_val: np.ndarray, model: dict[str, Any], seed: int,
+                    score: str) -> float:
     """Mean validation AUC of LMCA-R refitted on all synthetic data with one candidate's columns and (c, lambda)."""
     keep = item["keep"]
 
     def share(affordance: str) -> np.ndarray:
         c, lam = item["params"][affordance]
-        return lmca_refit_share(X[:, keep], y[affordance], X_val[:, keep], model, c, lam, seed)
+        return lmca_refit_share(X[:, keep], y[affordance], X_val[:, keep], model, c, lam, seed, score=score)
 
     return tr.mean_validation_auc(share, y_val, np.ones(X_val.shape[0], bool), objects_val)
 
 
+def with_cnn_components(X: np.ndarray, X_new: np.ndarray, E: np.ndarray | None, E_new: np.ndarray | None,
+                        train: np.ndarray, n_components: int) -> tuple[np.ndarray, np.ndarray]:
+    """X and X_new with the first ``n_components`` principal components of the CNN embedding appended.
+
+    The axes are fitted on the training rows ``train`` of E only, as CNN-SVM's PCA is; nothing of
+    the new captures enters them. ``n_components = 0`` (or no embedding) leaves X and X_new alone.
+    """
+    if not n_components or E is None or E_new is None:
+        return X, X_new
+    mean, axes = pca_basis(E[train], n_components)
+    return np.hstack([X, (E - mean) @ axes.T]), np.hstack([X_new, (E_new - mean) @ axes.T])
+
+
 def _shared_groups_job(item: dict[str, Any], X: np.ndarray, X_new: np.ndarray, keep: np.ndarray,
-                       model: dict[str, Any], n_neighbors: int, balanced: bool) -> np.ndarray:
+                       model: dict[str, Any], n_neighbors: int, balanced: bool, score: str,
+                       E: np.ndarray | None = None, E_new: np.ndarray | None = None, n_cnn: int = 0) -> np.ndarray:
     """One (affordance, split): LMCA-R cross-validated and fitted on the split's training captures using only
-    the ``keep`` columns, exactly as train does on all of them; the new captures' k-NN vote share."""
+    the ``keep`` columns (and ``n_cnn`` CNN components, :func:`with_cnn_components`), exactly as train does on
+    all of them; the new captures' vote share (``score``: k-NN or soft vote)."""
     train = item["train"]
-    res = train_lmca_split(X[:, keep], item["y"], train, item["fold"], model, item["seed"])
-    return lmca_vote_share(X[train][:, keep], item["y"][train], X_new[:, keep], res["L"], res["scaler_mean"],
-                           res["scaler_scale"], n_neighbors, balanced=balanced)
+    X_keep, X_new_keep = with_cnn_components(X[:, keep], X_new[:, keep], E, E_new, train, n_cnn)
+    res = train_lmca_split(X_keep, item["y"], train, item["fold"], model, item["seed"])
+    return lmca_vote_share(X_keep[train], item["y"][train], X_new_keep, res["L"], res["scaler_mean"],
+                           res["scaler_scale"], n_neighbors, balanced=balanced, score=score)
 
 
 def shared_groups_lmca(cfg: DictConfig, out: artifacts.Staging, X: np.ndarray, X_real: np.ndarray,
                        groups: list, shift: pd.DataFrame, jobs: list[dict[str, Any]], lmca: dict[str, Any],
-                       n_neighbors: int) -> dict[str, dict[int, np.ndarray]] | None:
+                       n_neighbors: int, E: np.ndarray | None,
+                       E_real: np.ndarray | None) -> dict[str, dict[int, np.ndarray]] | None:
     """LMCA-R on the feature groups synthetic and real captures share, voted over the same 25 splits.
 
     The groups are those whose synthetic-vs-real ROC AUC (``domain_shift.csv``) is at most
     ``shared_groups.max_shift_auc``: a choice made from the features alone, without any real label.
+    ``shared_groups.cnn_components`` > 0 appends that many principal components of the CNN embedding
+    (CNN-SVM's input) to them, fitted on each split's training captures.
     Returns affordance -> split -> scores, or None (with a note) when no group is shared.
     """
     max_auc = float(cfg.shared_groups.max_shift_auc)
@@ -124,15 +145,21 @@ def shared_groups_lmca(cfg: DictConfig, out: artifacts.Staging, X: np.ndarray, X
         out.note("lmca_invariant", f"not run: the groups with synthetic-vs-real AUC <= {max_auc:g} ({', '.join(names) or 'none'}) "
                  f"hold fewer than n_components={int(lmca['n_components'])} columns")
         return None
+    n_cnn = int(cfg.shared_groups.cnn_components)
+    if n_cnn and (E is None or E_real is None):
+        out.note("shared_groups_cnn", f"shared_groups.cnn_components={n_cnn} not used: {NO_CNN}")
+        n_cnn = 0
     shares = parallel_map(partial(_shared_groups_job, X=X, X_new=X_real, keep=keep, model=lmca, n_neighbors=n_neighbors,
-                                  balanced=cfg.vote == "balanced"),
+                                  balanced=cfg.vote == "balanced", score=str(cfg.lmca_score), E=E, E_new=E_real,
+                                  n_cnn=n_cnn),
                           jobs, n_jobs=int(cfg.n_jobs), desc="transfer LMCA-R on shared groups (affordance x split)")
     scores: dict[str, dict[int, np.ndarray]] = {}
     for job, share in zip(jobs, shares):
         scores.setdefault(job["affordance"], {})[job["split"]] = share
-    out.note("shared_groups", {"max_shift_auc": max_auc, "groups": names, "columns": int(keep.sum())})
-    log.info("transfer: LMCA-R on the %d groups synthetic and real captures share (AUC <= %g): %s",
-             len(names), max_auc, ", ".join(names))
+    out.note("shared_groups", {"max_shift_auc": max_auc, "groups": names, "columns": int(keep.sum()),
+                               "cnn_components": n_cnn})
+    log.info("transfer: LMCA-R on the %d groups synthetic and real captures share (AUC <= %g): %s%s",
+             len(names), max_auc, ", ".join(names), f", + {n_cnn} CNN components" if n_cnn else "")
     return scores
 
 
@@ -146,6 +173,7 @@ def cv_chosen_params(model: dict[str, np.ndarray]) -> tuple[float, float]:
 
 
 CHOICES = ("groups", "c_lam")
+LMCA_SCORES = ("soft", "vote")
 
 
 def check_validation(cfg: DictConfig) -> None:
@@ -155,6 +183,11 @@ def check_validation(cfg: DictConfig) -> None:
         raise AffordlearnError(f"validation.folds={folds}: expected 0 (off) or an integer >= 2")
     if cfg.vote not in ("plain", "balanced"):
         raise AffordlearnError(f"vote={cfg.vote}: expected plain or balanced")
+    if cfg.lmca_score not in LMCA_SCORES:
+        raise AffordlearnError(f"lmca_score={cfg.lmca_score}: expected {' or '.join(LMCA_SCORES)}")
+    n_cnn = cfg.shared_groups.cnn_components
+    if isinstance(n_cnn, bool) or not isinstance(n_cnn, int) or n_cnn < 0:
+        raise AffordlearnError(f"shared_groups.cnn_components={n_cnn}: expected an integer >= 0 (0: off)")
     unknown = sorted(set(str(b) for b in cfg.baselines) - set(BASELINES))
     if unknown:
         raise AffordlearnError(f"baselines={list(cfg.baselines)}: choose from {', '.join(BASELINES)} (or [])")
@@ -198,7 +231,7 @@ def validated_lmca(cfg: DictConfig, out: artifacts.Staging, X: np.ndarray, X_rea
         val, test = fold != f, fold == f
         y_val = {a: y[val] for a, y in y_real.items()}
         run_job = partial(_validation_job, X=X, X_val=X_real[val], y=y_syn, y_val=y_val, objects_val=objects[val],
-                          model=lmca, seed=seed)
+                          model=lmca, seed=seed, score=str(cfg.lmca_score))
         keep_all = np.ones(X.shape[1], bool)
         dropped: list[str] = []
         keep = keep_all
@@ -224,9 +257,11 @@ def validated_lmca(cfg: DictConfig, out: artifacts.Staging, X: np.ndarray, X_rea
         validation_auc = run_job({"keep": keep, "params": params})
         for a in y_real:
             c, lam = params[a]
-            share = lmca_refit_share(X[:, keep], y_syn[a], X_real[test][:, keep], lmca, c, lam, seed)
+            share = lmca_refit_share(X[:, keep], y_syn[a], X_real[test][:, keep], lmca, c, lam, seed,
+                                     score=str(cfg.lmca_score))
             # the vote as every other row casts it (the validation above ranks by AUC, which it leaves alone)
-            scores[a][test] = balanced_vote_share(share, y_syn[a]) if cfg.vote == "balanced" else share
+            balance = cfg.vote == "balanced" and cfg.lmca_score == "vote"
+            scores[a][test] = balanced_vote_share(share, y_syn[a]) if balance else share
         rows.append({"fold": f, "scored_objects": ";".join(sorted(set(objects[test]))),
                      "validation_objects": ";".join(sorted(set(objects[val]))),
                      "dropped_groups": ";".join(dropped), "c_lam": chosen, "kept_columns": int(keep.sum()),
@@ -256,7 +291,7 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
     n_folds = int(cfg.domain_shift_folds)
     validation = OmegaConf.to_container(cfg.validation, resolve=True)
     shared = OmegaConf.to_container(cfg.shared_groups, resolve=True)
-    config = {"threshold": threshold, "vote": str(cfg.vote), "evaluate": params, "baselines": [str(b) for b in cfg.baselines], "domain_shift_folds": n_folds, "seed": int(cfg.seed),
+    config = {"threshold": threshold, "vote": str(cfg.vote), "lmca_score": str(cfg.lmca_score), "evaluate": params, "baselines": [str(b) for b in cfg.baselines], "domain_shift_folds": n_folds, "seed": int(cfg.seed),
               **({"validation": validation} if int(validation["folds"]) else {}),
               **({"shared_groups": shared} if shared["max_shift_auc"] is not None else {})}
     n_neighbors = int(train.config.get("lmca", {}).get("n_neighbors", 3))
@@ -304,7 +339,8 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
             models[affordance] = model
             seeds = split_seeds(int(train.config["seed"]), affordance, len(model["status"]))
             shares = by_split["lmca"][affordance] = split_vote_shares(X, X_real, model, n_neighbors,
-                                                                      balanced=cfg.vote == "balanced")
+                                                                      balanced=cfg.vote == "balanced",
+                                                                      score=str(cfg.lmca_score))
             scores["lmca"][affordance] = (np.mean(list(shares.values()), axis=0) if shares
                                           else np.full(len(X_real), np.nan))
             n_train = np.asarray(model["train"], dtype=bool)[list(shares)].sum(axis=1)
@@ -333,7 +369,7 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
         shift.to_csv(out.dir / "domain_shift.csv", index=False, float_format="%.6g")
         if shared["max_shift_auc"] is not None:
             invariant = shared_groups_lmca(cfg, out, X, X_real, groups, shift, jobs, dict(train.config["lmca"]),
-                                           n_neighbors)
+                                           n_neighbors, E, E_real)
             if invariant is not None:
                 by_split["lmca_invariant"] = invariant
                 scores["lmca_invariant"] = {a: np.mean(list(v.values()), axis=0) for a, v in invariant.items()}

@@ -40,6 +40,44 @@ def test_ablation_refit_at_other_dimensions_scores_the_informative_columns(d):
     assert scores["f1"] > 0.5  # 4 columns shifted by 2 sd: separable in any d >= 1
 
 
+def test_soft_vote_share_known_answers_balance_and_no_underflow():
+    from affordlearn.evaluation.protocol import soft_vote_share
+
+    y = np.array([True, False])
+    # one positive at squared distance 0, one negative at 1: weights 1 and e^-1
+    np.testing.assert_allclose(soft_vote_share(np.array([[0.0, 1.0], [1.0, 0.0], [2.0, 2.0]]), y),
+                               [1 / (1 + np.exp(-1)), np.exp(-1) / (1 + np.exp(-1)), 0.5])
+    # class-balanced: three copies of the positive change nothing (each class's weights are averaged)
+    y3 = np.array([True, True, True, False])
+    np.testing.assert_allclose(soft_vote_share(np.array([[0.0, 0.0, 0.0, 1.0]]), y3), [1 / (1 + np.exp(-1))])
+    # far from every training capture (exp(-d^2) underflows for d^2 > 745): the relative distances decide
+    far = soft_vote_share(np.array([[1e4, 1e4 + 1.0]]), y)
+    np.testing.assert_allclose(far, [1 / (1 + np.exp(-1))])
+    # a continuous score: nearer the positives ranks higher, strictly
+    sq = np.array([[d, 4.0 - d] for d in np.linspace(0, 4, 9)])
+    assert np.all(np.diff(soft_vote_share(sq, y)) < 0)
+    # one class only: that class's answer everywhere
+    np.testing.assert_array_equal(soft_vote_share(sq, np.array([True, True])), 1.0)
+    np.testing.assert_array_equal(soft_vote_share(sq, np.array([False, False])), 0.0)
+
+
+def test_lmca_vote_share_soft_is_the_soft_vote_in_the_learnt_space():
+    from affordlearn.evaluation.protocol import lmca_vote_share, soft_vote_share
+
+    rng = np.random.default_rng(3)
+    X_train, X_new = rng.normal(size=(12, 4)), rng.normal(size=(5, 4))
+    y = np.arange(12) < 4
+    L = rng.normal(size=(2, 4))
+    mean, scale = X_train.mean(0), np.r_[1.0, 2.0, 0.0, 0.5]  # a constant column has scale 0: left as is
+    use = np.where(scale == 0, 1.0, scale)
+    Z_train, Z_new = ((X_train - mean) / use) @ L.T, ((X_new - mean) / use) @ L.T
+    sq = ((Z_new[:, None, :] - Z_train[None]) ** 2).sum(-1)
+    np.testing.assert_allclose(lmca_vote_share(X_train, y, X_new, L, mean, scale, 3, score="soft"),
+                               soft_vote_share(sq, y), rtol=1e-12)
+    votes = lmca_vote_share(X_train, y, X_new, L, mean, scale, 3)
+    assert set(np.round(votes * 3).astype(int)) <= {0, 1, 2, 3}
+
+
 def test_balanced_vote_share_known_answers():
     from affordlearn.evaluation.protocol import balanced_vote_share
 

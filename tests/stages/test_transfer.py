@@ -126,10 +126,10 @@ def test_real_validated_lmca_never_chooses_on_the_objects_it_scores(trained, tmp
     assert pd.read_csv(plain.path / "transfer.csv")["lmca_auc"].tolist() == table["lmca_auc"].tolist()
     # the validated row casts its votes as every row does: a refitted model's plain share of 1/4 on
     # stirring (8 of 24 synthetic objects positive) is (1/4 / 24) / (1/4 / 24 + 3/4 / 48) = 0.4 balanced
-    monkeypatch.setattr(transfer, "lmca_refit_share", lambda X, y, X_new, *args: np.full(len(X_new), 0.25))
+    monkeypatch.setattr(transfer, "lmca_refit_share", lambda X, y, X_new, *args, **kw: np.full(len(X_new), 0.25))
     constant = transfer.run(fakes.compose("transfer", outputs, [
         f"inputs.train={art.key}", f"captures={tmp_path}", "n_jobs=1", "validation.folds=2", "baselines=[]",
-        "shared_groups.max_shift_auc=null"]))
+        "shared_groups.max_shift_auc=null", "lmca_score=vote"]))
     frame = pd.read_csv(constant.path / "scores.csv")
     stirring = frame[(frame["method"] == "lmca_validated") & (frame["affordance"] == "stirring")]["score"]
     np.testing.assert_allclose(stirring.to_numpy(float), 0.4, rtol=1e-6)
@@ -163,9 +163,59 @@ def test_shared_groups_leave_out_the_group_real_captures_shift(trained, tmp_path
     assert "lmca_invariant_auc" not in pd.read_csv(off.path / "transfer.csv").columns
     # plain votes (the paper's majority): another run, the same order of captures (the balanced share is a
     # monotone map of the plain one; its known answers are in tests/evaluation/test_protocol.py)
-    plain = transfer.run(fakes.compose("transfer", outputs, [*base, "vote=plain"]))
-    assert plain.key != result.key
-    pd.testing.assert_series_equal(pd.read_csv(plain.path / "transfer.csv")["lmca_auc"], table["lmca_auc"].reset_index(drop=True))
+    balanced = transfer.run(fakes.compose("transfer", outputs, [*base, "lmca_score=vote"]))
+    plain = transfer.run(fakes.compose("transfer", outputs, [*base, "lmca_score=vote", "vote=plain"]))
+    assert len({plain.key, balanced.key, result.key}) == 3
+    pd.testing.assert_series_equal(pd.read_csv(plain.path / "transfer.csv")["lmca_auc"],
+                                   pd.read_csv(balanced.path / "transfer.csv")["lmca_auc"])
+    # the soft vote (the default) scores the same split models on a continuous scale: far more distinct
+    # values than a 3-NN vote share averaged over the splits can take, and at least as good a ranking here
+    scores = {name: pd.read_csv(art_.path / "scores.csv").query("method == 'lmca'")["score"]
+              for name, art_ in (("soft", result), ("vote", balanced))}
+    assert scores["soft"].nunique() > 2 * scores["vote"].nunique()
+    assert table.loc["average", "lmca_auc"] >= pd.read_csv(balanced.path / "transfer.csv").set_index(
+        "affordance").loc["average", "lmca_auc"] - 0.02
+
+
+def test_shared_groups_take_cnn_components_fitted_on_the_training_split(trained, tmp_path, monkeypatch):
+    outputs, _, art = trained
+    real = _real_features(outputs)
+    from affordlearn.stages import extract
+
+    monkeypatch.setattr(extract, "run", lambda cfg: real)
+    base = [f"inputs.train={art.key}", f"captures={tmp_path}", "n_jobs=1", "baselines=[]"]
+    with_cnn = transfer.run(fakes.compose("transfer", outputs, [*base, "shared_groups.cnn_components=4"]))
+    without = transfer.run(fakes.compose("transfer", outputs, [*base, "shared_groups.cnn_components=0"]))
+    assert with_cnn.manifest["notes"]["shared_groups"]["cnn_components"] == 4
+    assert without.manifest["notes"]["shared_groups"]["cnn_components"] == 0
+    a, b = (pd.read_csv(r.path / "scores.csv").query("method == 'lmca_invariant'")["score"].to_numpy()
+            for r in (with_cnn, without))
+    assert not np.allclose(a, b)  # the CNN columns entered the fit
+    # the main LMCA-R row never sees them
+    assert (pd.read_csv(with_cnn.path / "scores.csv").query("method == 'lmca'")["score"].to_numpy()
+            == pd.read_csv(without.path / "scores.csv").query("method == 'lmca'")["score"].to_numpy()).all()
+    assert pd.read_csv(with_cnn.path / "transfer.csv").set_index("affordance").loc["average", "lmca_invariant_auc"] > 0.85
+
+
+def test_cnn_components_are_fitted_on_the_training_rows_only():
+    rng = np.random.default_rng(0)
+    X, X_new = rng.normal(size=(10, 3)), rng.normal(size=(4, 3))
+    E, E_new = rng.normal(size=(10, 6)), rng.normal(size=(4, 6))
+    train = np.arange(10) < 7
+    A, A_new = transfer.with_cnn_components(X, X_new, E, E_new, train, 2)
+    assert A.shape == (10, 5) and A_new.shape == (4, 5)
+    np.testing.assert_array_equal(A[:, :3], X)
+    # the new columns are centred on the training rows and uncorrelated there (principal components)
+    Z = A[train, 3:]
+    np.testing.assert_allclose(Z.mean(0), 0, atol=1e-12)
+    np.testing.assert_allclose((Z.T @ Z)[0, 1], 0, atol=1e-10)
+    # changing the rows outside train (or the new captures) never moves the axes
+    E2 = E.copy()
+    E2[~train] += 100.0
+    B, _ = transfer.with_cnn_components(X, X_new, E2, E_new * 3, train, 2)
+    np.testing.assert_allclose(B[train], A[train])
+    same = transfer.with_cnn_components(X, X_new, None, None, train, 2)
+    assert same[0] is X and same[1] is X_new
 
 
 def test_transfer_bad_input(trained, tmp_path, monkeypatch):
@@ -173,7 +223,9 @@ def test_transfer_bad_input(trained, tmp_path, monkeypatch):
     with pytest.raises(AffordlearnError, match="captures="):
         transfer.run(fakes.compose("transfer", outputs, [f"inputs.train={art.key}"]))
     for bad, key in (("vote=majority", "vote="), ("baselines=[lda]", "baselines="),
-                     ("shared_groups.max_shift_auc=2", "shared_groups.max_shift_auc")):
+                     ("shared_groups.max_shift_auc=2", "shared_groups.max_shift_auc"),
+                     ("lmca_score=hard", "lmca_score="), ("shared_groups.cnn_components=-1", "cnn_components"),
+                     ("shared_groups.cnn_components=two", "cnn_components")):
         with pytest.raises(AffordlearnError, match=key):
             transfer.run(fakes.compose("transfer", outputs, [f"inputs.train={art.key}", f"captures={tmp_path}", bad]))
     unlabelled = _real_features(outputs, labelled=False)
