@@ -5,8 +5,10 @@ or ``inputs.train=<key>``) featurises the captures as ``predict`` does (extract 
 training features' segment and features config and ``features.reuse_models_from``), then
 scores every method on every affordance that has a positive and a negative real object:
 
-- LMCA-R: the 25 split models vote, exactly as ``predict``: the mean over splits of the k-NN vote
-  share in each split's learnt space; positive at ``threshold``.
+- LMCA-R: the 25 split models vote: the mean over splits of each split's vote share in its learnt
+  space; positive at ``threshold``. ``lmca_score=soft`` (default): every training capture votes with
+  weight exp(-d^2), class-balanced (a continuous score for ROC AUC); ``vote``: the k-NN vote share,
+  exactly as ``predict``.
 - kNN, SVM, CNN-SVM: for each of the same 25 training splits, the PCA dimension is chosen by CV F1
   on that split's folds (as ``evaluate`` does), the model is fitted on the split and scores the
   real captures; the score is the mean over splits (kNN: vote share, positive at ``threshold``;
@@ -427,7 +429,7 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
                        "accuracy": round(float(average[f"{m}_accuracy"]), 4)} for m in [*methods, *tr.BLIND]}
         out.note("captures", str(Path(str(cfg.captures)).expanduser().resolve()))
         out.note("average", summary)
-        out.note("method", "LMCA-R: mean over the 25 split models of the k-NN vote share (as predict); kNN/SVM/"
+        out.note("method", f"LMCA-R: mean over the 25 split models of the {cfg.lmca_score} vote share; kNN/SVM/"
                  "CNN-SVM: each split's model with its CV-chosen PCA dimension, score averaged over the splits")
         out.note("timing_seconds", {"baselines": round(base_seconds, 2),
                                     "total": round(time.perf_counter() - started, 2), "n_jobs": int(cfg.n_jobs)})
