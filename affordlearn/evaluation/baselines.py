@@ -23,37 +23,7 @@ from sklearn.svm import SVC
 from affordlearn.evaluation.metrics import f1_score
 # one kNN vote: LMCAClassifier's neighbour order (distance, then index) and tally
 from affordlearn.learn._lmca import k_nearest_by_distance_then_index, nearest_vote_shares
-
-
-def pca_basis(X: np.ndarray, n_components: int) -> tuple[np.ndarray, np.ndarray]:
-    """Mean and the first principal axes of X (rows of ``components``), signs made deterministic.
-
-    With fewer samples than features (every CV fold here: ~150 x 234, or x 1280 for the CNN
-    embedding) the axes come from the eigenvectors of the N x N Gram matrix of the centred data,
-    ``axis = Xc^T u / sqrt(eigenvalue)``: a fifth of the cost of the thin SVD at 150 x 1280, and
-    as accurate for axes whose eigenvalue is far above rounding (otherwise the SVD is used).
-
-    Returns
-    -------
-    mean : ndarray of shape (D,)
-    components : ndarray of shape (q, D), q = min(n_components, N, D)
-    """
-    mean = X.mean(axis=0)
-    centred = X - mean
-    q = min(int(n_components), *centred.shape)
-    components = None
-    if 0 < q and centred.shape[0] < centred.shape[1]:
-        eigenvalues, eigenvectors = np.linalg.eigh(centred @ centred.T)
-        eigenvalues, eigenvectors = eigenvalues[::-1][:q], eigenvectors[:, ::-1][:, :q]
-        if eigenvalues[-1] > 1e-8 * eigenvalues[0]:
-            components = (eigenvectors.T @ centred) / np.sqrt(eigenvalues)[:, None]
-    if components is None:
-        _, _, vt = np.linalg.svd(centred, full_matrices=False)
-        components = vt[:q]
-    # Same sign convention as scikit-learn's svd_flip: largest |loading| of each axis positive.
-    signs = np.sign(components[np.arange(q), np.argmax(np.abs(components), axis=1)])
-    signs[signs == 0] = 1.0
-    return mean, components * signs[:, None]
+from affordlearn.learn._solver import principal_axes  # one PCA: LMCA-R's start uses it too
 
 
 def pca_grid(n_features: int, max_components: int) -> list[int]:
@@ -238,7 +208,7 @@ def predictions_over_pca_grid(
         out[[i for i, p in enumerate(ps) if p == 0]] = full
     if p_max == 0:
         return out
-    mean, components = pca_basis(X_train, p_max)
+    mean, components, _ = principal_axes(X_train, p_max)
     Z_train = (X_train - mean) @ components.T
     Z_query = (X_query - mean) @ components.T
     q = components.shape[0]
@@ -327,7 +297,7 @@ def baseline_scores(
     y_train = np.asarray(y_train, dtype=bool)
     Z_train, Z_query = np.asarray(X_train, dtype=np.float64), np.asarray(X_query, dtype=np.float64)
     if int(p) > 0:
-        mean, components = pca_basis(Z_train, int(p))
+        mean, components, _ = principal_axes(Z_train, int(p))
         Z_train, Z_query = (Z_train - mean) @ components.T, (Z_query - mean) @ components.T
     if method == "knn":
         return knn_vote_share(squared_distances(Z_query, Z_train), y_train, k)

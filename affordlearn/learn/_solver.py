@@ -6,7 +6,6 @@ the objective would go up (O'Donoghue and Candes 2015): the push term makes the
 objective non-convex, and the restart keeps the iterates monotone.
 """
 
-import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -331,55 +330,61 @@ def _fista(X, problem, L, c, lam, max_iter, tol, step):
     return L, objective, n_iter, step, converged
 
 
-# PCA by subspace iteration needs a random start; PCA itself is deterministic, so
-# the start is fixed rather than taken from an estimator's `random_state`.
-_PCA_SEED = 0
+# Directions of no variance carry no information; when a start needs more directions than
+# X has, fixed random ones fill up (fixed: the start is part of the method, not of a seed).
+_FILL_SEED = 1
 
 
-@functools.lru_cache(maxsize=8)
-def _pca_random_start(n_features, n_columns):
-    """The fixed random start of :func:`pca_components` (read-only, cached).
+def principal_axes(X, n_components):
+    """Mean, leading principal axes (rows, orthonormal) and their variances of X: exact PCA.
 
-    Building a RandomState and drawing from it cost ~0.3 ms, a sixth of the
-    set-up of a fit, for the same matrix every time.
+    The one PCA of the package: LMCA-R's start (:func:`pca_components`) and the evaluation's
+    PCA + kNN / SVM baselines both use it. With fewer samples than features (a CV fold of the
+    paper's data: ~150 x 234, or x 1280 for the CNN embedding) the axes come from the
+    eigenvectors of the N x N Gram matrix of the centred data, ``axis = Xc^T u / sqrt(eigenvalue)``:
+    a fifth of the cost of the thin SVD at 150 x 1280, and as accurate for axes whose eigenvalue is
+    far above rounding (otherwise, and when N >= D, the thin SVD is used). Signs follow
+    scikit-learn's ``svd_flip``: each axis's largest |loading| is positive.
+
+    Returns
+    -------
+    mean : ndarray of shape (D,)
+    components : ndarray of shape (q, D), q = min(n_components, N, D)
+    variances : ndarray of shape (q,), the squared singular values of the centred data
     """
-    start = np.random.RandomState(_PCA_SEED).standard_normal((n_features, n_columns))
-    start.setflags(write=False)
-    return start
+    X = np.asarray(X, dtype=float)
+    mean = X.mean(axis=0)
+    centred = X - mean
+    q = min(int(n_components), *centred.shape)
+    components = None
+    if 0 < q and centred.shape[0] < centred.shape[1]:
+        eigenvalues, eigenvectors = np.linalg.eigh(centred @ centred.T)
+        eigenvalues, eigenvectors = eigenvalues[::-1][:q], eigenvectors[:, ::-1][:, :q]
+        if eigenvalues[-1] > 1e-8 * eigenvalues[0]:
+            components = (eigenvectors.T @ centred) / np.sqrt(eigenvalues)[:, None]
+            variances = eigenvalues
+    if components is None:
+        _, singular, vt = np.linalg.svd(centred, full_matrices=False)
+        components, variances = vt[:q], singular[:q] ** 2
+    signs = np.sign(components[np.arange(q), np.argmax(np.abs(components), axis=1)])
+    signs[signs == 0] = 1.0
+    return mean, components * signs[:, None], variances
 
 
 def pca_components(X, n_components):
-    """Leading principal directions of X (rows, orthonormal), by subspace iteration.
+    """LMCA-R's start direction: the leading principal axes of X (:func:`principal_axes`).
 
-    Randomised range finding with a few power iterations (Halko et al. 2011): the
-    start only needs the dominant directions roughly, and a full SVD of an
-    N x D matrix costs more than the whole fit. The directions come from the
-    eigenvectors of the small (rank x rank) Gram matrix of the projected data,
-    with the sign that makes each row's largest entry positive.
+    Axes of (numerically) no variance are replaced, as are the ones X is too small to have, by
+    fixed random unit directions, so the start always has ``n_components`` rows.
     """
-    Xc = X - X.mean(axis=0)
-    n_samples, n_features = Xc.shape
-    rank = min(n_components + 6, n_samples, n_features)
-    basis, _ = np.linalg.qr(Xc @ _pca_random_start(n_features, rank))
-    for _ in range(4):
-        # one QR per pass keeps the basis orthonormal; the span is what matters
-        basis, _ = np.linalg.qr(Xc @ (Xc.T @ basis))
-    small = basis.T @ Xc  # (rank, D): Xc's rows seen in the basis
-    eigenvalues, vectors = np.linalg.eigh(small @ small.T)
-    order = np.argsort(eigenvalues)[::-1][:n_components]
-    components = vectors[:, order].T @ small
-    norms = np.linalg.norm(components, axis=1)
-    # directions of (numerically) zero variance carry no information: drop them
-    components = components[norms > 1e-8 * max(float(norms.max(initial=0.0)), 1e-300)]
-    components /= np.linalg.norm(components, axis=1, keepdims=True)
+    _, components, variances = principal_axes(X, n_components)
+    components = components[variances > 1e-16 * max(float(variances.max(initial=0.0)), 1e-300)]
     if components.shape[0] < n_components:
-        # fewer directions with variance than asked for: fill up with fixed random ones
-        extra = np.random.RandomState(_PCA_SEED + 1).standard_normal(
-            (n_components - components.shape[0], n_features)
+        extra = np.random.RandomState(_FILL_SEED).standard_normal(
+            (n_components - components.shape[0], X.shape[1])
         )
         components = np.vstack([components, extra / np.linalg.norm(extra, axis=1, keepdims=True)])
-    largest = np.abs(components).argmax(axis=1)
-    return components * np.sign(components[np.arange(components.shape[0]), largest])[:, None]
+    return components
 
 
 def scale_to_objective(X, problem, direction, *, c, lam):

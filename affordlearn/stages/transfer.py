@@ -38,7 +38,7 @@ from omegaconf import DictConfig, OmegaConf
 from affordlearn import artifacts, files
 from affordlearn.errors import AffordlearnError
 from affordlearn.evaluation import transfer as tr
-from affordlearn.evaluation.baselines import pca_basis
+from affordlearn.learn._solver import principal_axes
 from affordlearn.evaluation.protocol import (
     balanced_vote_share,
     baseline_transfer_split,
@@ -111,7 +111,7 @@ def with_cnn_components(X: np.ndarray, X_new: np.ndarray, E: np.ndarray | None, 
     """
     if not n_components or E is None or E_new is None:
         return X, X_new
-    mean, axes = pca_basis(E[train], n_components)
+    mean, axes, _ = principal_axes(E[train], n_components)
     return np.hstack([X, (E - mean) @ axes.T]), np.hstack([X_new, (E_new - mean) @ axes.T])
 
 

@@ -8,11 +8,11 @@ from sklearn.svm import SVC
 from affordlearn.evaluation.baselines import (
     cross_validated_baseline,
     knn_vote_share,
-    pca_basis,
     pca_grid,
     predictions_over_pca_grid,
 )
 from affordlearn.evaluation.metrics import binary_scores, f1_score
+from affordlearn.learn._solver import principal_axes
 from affordlearn.evaluation.splits import folds_to_indices, stratified_folds
 
 
@@ -45,29 +45,31 @@ def _data(n=90, D=12, seed=0):
     return X, y
 
 
-def test_pca_basis_matches_scikit_learn_up_to_sign_and_slices():
+def test_principal_axes_match_scikit_learn_up_to_sign_and_slices():
     X, _ = _data()
-    mean, comp = pca_basis(X, 5)
+    mean, comp, var = principal_axes(X, 5)
     ref = PCA(n_components=5, svd_solver="full").fit(X)
     assert np.allclose(mean, ref.mean_)
+    assert np.allclose(var / (len(X) - 1), ref.explained_variance_)
     assert np.allclose(np.abs(comp @ ref.components_.T), np.eye(5), atol=1e-8)
-    _, comp3 = pca_basis(X, 3)
+    _, comp3, _ = principal_axes(X, 3)
     assert np.allclose(comp3, comp[:3])
-    assert pca_basis(X[:4], 10)[1].shape == (4, 12)
+    assert principal_axes(X[:4], 10)[1].shape == (4, 12)
 
 
-def test_pca_basis_from_the_gram_matrix_when_features_outnumber_samples():
+def test_principal_axes_from_the_gram_matrix_when_features_outnumber_samples():
     rng = np.random.default_rng(3)
     X = rng.normal(size=(40, 300)) * np.linspace(3.0, 0.5, 300)
-    mean, comp = pca_basis(X, 20)
+    mean, comp, var = principal_axes(X, 20)
     ref = PCA(n_components=20, svd_solver="full").fit(X)
     assert comp.shape == (20, 300)
+    assert np.allclose(var / (len(X) - 1), ref.explained_variance_)
     assert np.allclose(comp @ comp.T, np.eye(20), atol=1e-10)
     assert np.allclose(np.abs(comp @ ref.components_.T), np.eye(20), atol=1e-8)
     assert np.allclose(comp, ref.components_ * np.sign(np.sum(comp * ref.components_, axis=1))[:, None],
                        atol=1e-8)
     # past the rank (39 after centring) the SVD's arbitrary orthonormal completion is used
-    assert pca_basis(X, 40)[1].shape == (40, 300)
+    assert principal_axes(X, 40)[1].shape == (40, 300)
 
 
 def test_pca_grid():

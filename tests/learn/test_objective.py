@@ -165,6 +165,10 @@ def test_pca_start_spans_the_leading_principal_directions():
     assert np.allclose(np.abs(np.sum(components * reference, axis=1)), 1.0, atol=1e-6)
     rows = np.arange(3)
     assert np.all(components[rows, np.abs(components).argmax(axis=1)] > 0)
+    # one PCA: the start is exactly the axes the evaluation's PCA baselines use
+    from affordlearn.learn._solver import principal_axes
+
+    np.testing.assert_array_equal(components, principal_axes(X, 3)[1])
 
 
 def test_pca_start_of_rank_deficient_data_is_still_orthonormal():
@@ -175,6 +179,11 @@ def test_pca_start_of_rank_deficient_data_is_still_orthonormal():
     components = pca_components(X, 3)
     assert components.shape == (3, 8) and np.all(np.isfinite(components))
     assert np.allclose(np.linalg.norm(components, axis=1), 1.0)
+    # the one direction with variance comes first; the two without are fixed fillers
+    centred = X - X.mean(axis=0)
+    direction = np.linalg.svd(centred)[2][0]
+    assert abs(components[0] @ direction) == pytest.approx(1.0)
+    np.testing.assert_array_equal(pca_components(X, 3), components)
 
 
 # --- the active-set objective (large N) ---
