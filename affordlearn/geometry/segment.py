@@ -429,8 +429,12 @@ def _hull_area_m2(uv: np.ndarray) -> float:
     """Area of the convex hull of 2-d points (metres squared); 0 for fewer than 3."""
     if len(uv) < 3:
         return 0.0
-    hull = cv2.convexHull(np.ascontiguousarray(uv, dtype=np.float32))
-    return float(cv2.contourArea(hull))
+    return float(cv2.contourArea(_convex_hull(uv)))
+
+
+def _convex_hull(uv: np.ndarray) -> np.ndarray:
+    """Corners (h, 2), float32, of the convex hull of 2-d points, in OpenCV's order."""
+    return cv2.convexHull(np.ascontiguousarray(uv, dtype=np.float32)).reshape(-1, 2)
 
 
 def _inward_distance(uv: np.ndarray, hull: np.ndarray) -> np.ndarray:
@@ -467,7 +471,7 @@ def _walled_in(
     """
     frame = table_frame(top)
     uv = xyz @ frame[:2].T
-    hull = cv2.convexHull(np.ascontiguousarray(uv[inliers], dtype=np.float32)).reshape(-1, 2)
+    hull = _convex_hull(uv[inliers])
     if len(hull) < 3:
         return False
     band = _inward_distance(uv, hull) < band_m

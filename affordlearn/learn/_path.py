@@ -477,7 +477,7 @@ class LMCACV(TransformerMixin, ClassifierMixin, BaseEstimator):
         return results
 
     @staticmethod
-    def _choose(fold_score, cs, lams, selection="one_se"):
+    def _choose(fold_score, cs, lams, selection):
         """The pair with the best mean score (``selection="best"``; of equal means the
         first in grid order: the first c, then down from lam_max), or by the one-standard-error
         rule (Hastie et al., ESL 7.10), towards sparsity (``"one_se"``).
