@@ -69,6 +69,7 @@ class View:
     misregistration: list        # dx, dy (px): depth image = colour image shifted by this
     noise_seed: int
     platform: list = (0.0, 0.0)  # side, height (m) of a raised square platform under the object (0: none)
+    mean_grey: float | None = None  # auto exposure: the gain that gives the image this mean 8-bit grey (None: `exposure`)
 
     def to_json(self) -> dict:
         return asdict(self)
@@ -91,6 +92,10 @@ class ViewRanges:
     platform_size_m: float = 0.4          # its square top's side
     platform_height_m: tuple = (0.05, 0.15)
     cloth_probability: float | None = None  # share of views on a cloth (the rest: the other surfaces alike); None: all alike
+    exposure: tuple = (0.9, 1.15)         # colour camera gain, uniform in this range
+    white_balance: float = 0.06           # each channel's gain is uniform in 1 -/+ this
+    mean_grey: tuple | None = None        # auto exposure: mean 8-bit grey of the image, uniform in this range;
+                                          # None: the fixed gain `exposure`
 
 
 def look_at(position: np.ndarray, target: np.ndarray, roll: float = 0.0) -> np.ndarray:
@@ -162,12 +167,15 @@ def sample_view(instance: Instance, rng: np.random.Generator, ranges: ViewRanges
         wall_point=wall_point.tolist(), wall_normal=(-forward).tolist(),
         wall_colour=(np.array([0.82, 0.8, 0.76]) * rng.uniform(0.8, 1.05)).tolist(),
         floor_colour=(np.array([0.5, 0.48, 0.45]) * rng.uniform(0.7, 1.2)).tolist(),
-        exposure=float(rng.uniform(0.9, 1.15)), white_balance=rng.uniform(0.94, 1.06, 3).tolist(),
+        exposure=float(rng.uniform(*ranges.exposure)),
+        white_balance=rng.uniform(1 - ranges.white_balance, 1 + ranges.white_balance, 3).tolist(),
         misregistration=mis, noise_seed=int(rng.integers(1, 2**31 - 1)),
     )
     # Drawn last and only when asked for, so views without a platform stay what they were.
     if ranges.platform_probability > 0 and rng.random() < ranges.platform_probability:
         view = replace(view, platform=[float(ranges.platform_size_m), float(rng.uniform(*ranges.platform_height_m))])
+    if ranges.mean_grey is not None:
+        view = replace(view, mean_grey=float(rng.uniform(*ranges.mean_grey)))
     return view
 
 
@@ -420,14 +428,43 @@ def _vignette(h: int, w: int) -> np.ndarray:
     return (1 - 0.25 * r2).astype(np.float32)
 
 
+_LUMA = np.array([0.299, 0.587, 0.114], np.float32)  # Rec. 601 weights of gamma-encoded R, G, B
+
+
+def _gamma(img: np.ndarray) -> np.ndarray:
+    return _GAMMA_LUT[np.clip(img * (len(_GAMMA_LUT) - 1), 0, len(_GAMMA_LUT) - 1).astype(np.int32)]
+
+
+def auto_exposure_gain(linear: np.ndarray, mean_grey: float, iterations: int = 40) -> float:
+    """The gain that gives the gamma-encoded image ``linear`` (H x W x 3, linear light) a mean grey of
+    ``mean_grey`` (8-bit Rec. 601 luma), as a camera's auto exposure meters the whole frame.
+
+    Mean grey rises monotonically with the gain (clipping only flattens it), so bisection on the
+    log of the gain finds it. A target the image cannot reach (black, or whiter than full clipping) gives the
+    end of the search range.
+    """
+    sample = np.asarray(linear, np.float32).reshape(-1, 3)
+    low, high = np.log(1e-3), np.log(1e3)
+    for _ in range(iterations):
+        middle = 0.5 * (low + high)
+        grey = float(np.mean(_gamma(sample * np.float32(np.exp(middle))) @ _LUMA)) * 255.0
+        low, high = (middle, high) if grey < mean_grey else (low, middle)
+    return float(np.exp(0.5 * (low + high)))
+
+
 def _finish_colour(colour: np.ndarray, view: View, rng: np.random.Generator, blur_sigma: float,
                    colour_noise: float) -> np.ndarray:
-    """Exposure, white balance, vignetting, gamma, optical blur and sensor noise -> uint8 RGB."""
+    """Exposure (fixed, or auto to ``view.mean_grey``), white balance, vignetting, gamma, optical
+    blur and sensor noise -> uint8 RGB."""
     h, w = colour.shape[:2]
-    gain = np.float32(view.exposure) * np.asarray(view.white_balance, np.float32)
-    img = colour * gain[None, None, :] * _vignette(h, w)[..., None]
+    balance, vignette = np.asarray(view.white_balance, np.float32), _vignette(h, w)[..., None]
+    exposure = view.exposure
+    if view.mean_grey is not None:  # metered on a coarse grid of the white-balanced, vignetted frame
+        exposure = auto_exposure_gain(colour[::4, ::4] * balance * vignette[::4, ::4], view.mean_grey)
+    gain = np.float32(exposure) * balance
+    img = colour * gain[None, None, :] * vignette
     # Gamma through a lookup table: a power over every pixel is the slowest step otherwise.
-    img = _GAMMA_LUT[np.clip(img * (len(_GAMMA_LUT) - 1), 0, len(_GAMMA_LUT) - 1).astype(np.int32)]
+    img = _gamma(img)
     if blur_sigma > 0:
         img = cv2.GaussianBlur(img, (0, 0), blur_sigma)
     img += rng.standard_normal(img.shape, dtype=np.float32) * np.float32(colour_noise)

@@ -41,6 +41,9 @@ view:                        # how captures vary
   platform_size_m: 0.4       # ... its square top's side
   platform_height_m: [0.05, 0.15]
   cloth_probability: null    # share of views on a plain cloth, the rest on the other surfaces alike; null: all 5 alike
+  exposure: [0.9, 1.15]      # colour camera gain (when mean_grey is null)
+  mean_grey: null            # auto exposure: the gain that gives the frame a mean 8-bit grey in this range; null: `exposure`
+  white_balance: 0.06        # each channel's gain within 1 -/+ this
 colour:
   blur_sigma: 0.8            # optics of the Kinect's colour camera
   noise: 0.016               # sensor noise (fraction of full scale)
