@@ -290,11 +290,13 @@ def lmca_refit_share(
     lam: float,
     seed: int,
     score: str = "vote",
+    balanced: bool = False,
 ) -> np.ndarray:
     """LMCA-R fitted once on every row of X at (c, lambda); the vote share of ``X_new`` in its space.
 
     The scaler is fitted on X (all of the training data); ``model`` is the ``lmca`` config;
-    ``score``: the plain k-NN vote or the soft vote (:func:`lmca_vote_share`).
+    ``score`` and ``balanced``: the k-NN vote (class-balanced or not) or the soft vote, as
+    :func:`lmca_vote_share` casts them.
     """
     from affordlearn.learn import LMCAClassifier
 
@@ -303,4 +305,4 @@ def lmca_refit_share(
     clf = LMCAClassifier(c=float(c), lam=float(lam), random_state=int(seed), **_lmca_kwargs(model))
     clf.fit(scaler.transform(X), y.astype(int))
     return lmca_vote_share(X, y, X_new, np.asarray(clf.components_, dtype=float), scaler.mean_, scaler.scale_,
-                           int(model["n_neighbors"]), score=score)
+                           int(model["n_neighbors"]), balanced=balanced, score=score)

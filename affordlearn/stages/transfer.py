@@ -38,7 +38,6 @@ from omegaconf import DictConfig, OmegaConf
 from affordlearn import artifacts, files
 from affordlearn.errors import AffordlearnError
 from affordlearn.evaluation import transfer as tr
-from affordlearn.learn._solver import principal_axes
 from affordlearn.evaluation.protocol import (
     balanced_vote_share,
     baseline_transfer_split,
@@ -48,8 +47,9 @@ from affordlearn.evaluation.protocol import (
 )
 from affordlearn.evaluation.splits import split_seeds
 from affordlearn.evaluation.tables import render_latex, render_markdown
-from affordlearn.parallel import parallel_map
 from affordlearn.files import affordance_columns, binary_labels, load_cnn, load_features, read_groups
+from affordlearn.learn._solver import principal_axes
+from affordlearn.parallel import parallel_map
 from affordlearn.stages._analysis import save_figure
 from affordlearn.stages._common import hydra_stage
 from affordlearn.stages._new_captures import extract_config, split_vote_shares, trained_features
@@ -117,7 +117,7 @@ def with_cnn_components(X: np.ndarray, X_new: np.ndarray, E: np.ndarray | None, 
 
 def _shared_groups_job(item: dict[str, Any], X: np.ndarray, X_new: np.ndarray, keep: np.ndarray,
                        model: dict[str, Any], n_neighbors: int, balanced: bool, score: str,
-                       E: np.ndarray | None = None, E_new: np.ndarray | None = None, n_cnn: int = 0) -> np.ndarray:
+                       E: np.ndarray | None, E_new: np.ndarray | None, n_cnn: int) -> np.ndarray:
     """One (affordance, split): LMCA-R cross-validated and fitted on the split's training captures using only
     the ``keep`` columns (and ``n_cnn`` CNN components, :func:`with_cnn_components`), exactly as train does on
     all of them; the new captures' vote share (``score``: k-NN or soft vote)."""
@@ -259,11 +259,9 @@ def validated_lmca(cfg: DictConfig, out: artifacts.Staging, X: np.ndarray, X_rea
         validation_auc = run_job({"keep": keep, "params": params})
         for a in y_real:
             c, lam = params[a]
-            share = lmca_refit_share(X[:, keep], y_syn[a], X_real[test][:, keep], lmca, c, lam, seed,
-                                     score=str(cfg.lmca_score))
-            # the vote as every other row casts it (the validation above ranks by AUC, which it leaves alone)
-            balance = cfg.vote == "balanced" and cfg.lmca_score == "vote"
-            scores[a][test] = balanced_vote_share(share, y_syn[a]) if balance else share
+            # the vote as every other row casts it (the validation above ranks by AUC, which balancing leaves alone)
+            scores[a][test] = lmca_refit_share(X[:, keep], y_syn[a], X_real[test][:, keep], lmca, c, lam, seed,
+                                               score=str(cfg.lmca_score), balanced=cfg.vote == "balanced")
         rows.append({"fold": f, "scored_objects": ";".join(sorted(set(objects[test]))),
                      "validation_objects": ";".join(sorted(set(objects[val]))),
                      "dropped_groups": ";".join(dropped), "c_lam": chosen, "kept_columns": int(keep.sum()),

@@ -126,7 +126,9 @@ def test_real_validated_lmca_never_chooses_on_the_objects_it_scores(trained, tmp
     assert pd.read_csv(plain.path / "transfer.csv")["lmca_auc"].tolist() == table["lmca_auc"].tolist()
     # the validated row casts its votes as every row does: a refitted model's plain share of 1/4 on
     # stirring (8 of 24 synthetic objects positive) is (1/4 / 24) / (1/4 / 24 + 3/4 / 48) = 0.4 balanced
-    monkeypatch.setattr(transfer, "lmca_refit_share", lambda X, y, X_new, *args, **kw: np.full(len(X_new), 0.25))
+    # (patched under lmca_refit_share, so the balancing under test is the one the refit applies)
+    from affordlearn.evaluation import protocol
+    monkeypatch.setattr(protocol, "knn_vote_share", lambda sqdist, y, k: np.full(sqdist.shape[0], 0.25))
     constant = transfer.run(fakes.compose("transfer", outputs, [
         f"inputs.train={art.key}", f"captures={tmp_path}", "n_jobs=1", "validation.folds=2", "baselines=[]",
         "shared_groups.max_shift_auc=null", "lmca_score=vote"]))
