@@ -56,6 +56,21 @@ def _ranges(s: dict) -> ViewRanges:
     return ViewRanges(**{k: tuple(v) if isinstance(v, list) else v for k, v in s["view"].items()})
 
 
+def _check_colour_camera(view: dict) -> None:
+    """One-line errors for the colour camera's ranges (the keys' types are checked with the config)."""
+    def pair(key, low, high):
+        value = view.get(key)
+        if (not isinstance(value, (list, tuple)) or len(value) != 2
+                or not all(isinstance(v, (int, float)) and low < v < high for v in value) or value[0] > value[1]):
+            raise AffordlearnError(f"synth config: view.{key}={value} must be [low, high] with {low} < low <= high < {high}")
+
+    pair("exposure", 0, float("inf"))
+    if not 0 <= float(view.get("white_balance", 0)) < 1:
+        raise AffordlearnError(f"synth config: view.white_balance={view['white_balance']} must be in [0, 1)")
+    if view.get("mean_grey") is not None:
+        pair("mean_grey", 0, 255)
+
+
 def _rgb_name(capture: str, s: dict) -> str:
     return f"{capture}_rgb.{'jpg' if s['rgb_format'] == 'jpg' else 'png'}"
 
@@ -158,6 +173,7 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
     if not 2 * n_objects <= n_captures <= 3 * n_objects:
         raise AffordlearnError(
             f"synth config: n_captures={n_captures} must be 2-3 views per object (n_objects={n_objects})")
+    _check_colour_camera(s["view"])
     if s["rgb_format"] not in ("jpg", "png"):
         raise AffordlearnError(f"synth config: rgb_format must be jpg or png, not {s['rgb_format']!r}")
     seed = int(cfg.seed)

@@ -126,3 +126,36 @@ def test_cloth_probability_sets_the_share_of_views_on_a_cloth():
     # None keeps the five surfaces alike, drawn exactly as before the option existed
     rng_a, rng_b = np.random.default_rng(5), np.random.default_rng(5)
     assert sample_view(inst, rng_a, ViewRanges()) == sample_view(inst, rng_b, ViewRanges(cloth_probability=None))
+
+
+def test_auto_exposure_gain_meets_the_mean_grey_of_a_uniform_frame():
+    from affordlearn.synth.render import auto_exposure_gain
+
+    linear = np.full((8, 8, 3), 0.05, np.float32)
+    gain = auto_exposure_gain(linear, 108.0)
+    # (gain * 0.05) ** (1 / 2.2) * 255 = 108  ->  gain = (108 / 255) ** 2.2 / 0.05
+    np.testing.assert_allclose(gain, (108 / 255) ** 2.2 / 0.05, rtol=2e-3)
+    # more light in the scene, proportionally less gain
+    np.testing.assert_allclose(auto_exposure_gain(linear * 4, 108.0), gain / 4, rtol=2e-3)
+    # a target no gain can reach (half the frame black, the other half clipped at most) ends the search range
+    half = linear.copy()
+    half[:4] = 0.0
+    assert auto_exposure_gain(half, 200.0) > 900.0
+
+
+def test_mean_grey_sets_the_rendered_frames_mean_grey():
+    from affordlearn.synth.render import ViewRanges
+
+    inst = C.sample_instance("Mug", np.random.default_rng(4))
+    parts = C.build_parts(inst)
+    rng_a, rng_b = np.random.default_rng(5), np.random.default_rng(5)
+    fixed = sample_view(inst, rng_a, ViewRanges())
+    auto = sample_view(inst, rng_b, ViewRanges(mean_grey=(104.0, 112.0)))
+    # drawn last: every other field is the view's without auto exposure
+    assert fixed.mean_grey is None and 104.0 <= auto.mean_grey <= 112.0
+    assert replace(auto, mean_grey=None) == fixed
+    for target in (60.0, auto.mean_grey, 160.0):
+        rgb = render(parts, replace(auto, mean_grey=target), INTR, kinect=None)["rgb"].astype(float)
+        grey = rgb @ np.array([0.299, 0.587, 0.114])
+        # blur keeps the mean and the noise is zero-mean; vignetting and clipping are metered
+        assert abs(grey.mean() - target) < 1.5

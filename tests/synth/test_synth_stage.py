@@ -86,7 +86,10 @@ def test_same_config_gives_byte_identical_files_serial_or_parallel(small_synth, 
 
 
 @pytest.mark.parametrize("bad,match", [("synth.n_captures=9", "2-3 views"), ("synth.rgb_format=bmp", "rgb_format"),
-                                       ("synth.n_objects=0", "at least 1")])
+                                       ("synth.n_objects=0", "at least 1"),
+                                       ("synth.view.exposure=[1.2,0.9]", "view.exposure"),
+                                       ("synth.view.white_balance=1.5", "view.white_balance"),
+                                       ("synth.view.mean_grey=[100,300]", "view.mean_grey")])
 def test_bad_config_is_a_one_line_error(tmp_path, bad, match):
     from affordlearn.stages import synth
 
