@@ -56,15 +56,19 @@ def _ranges(s: dict) -> ViewRanges:
     return ViewRanges(**{k: tuple(v) if isinstance(v, list) else v for k, v in s["view"].items()})
 
 
-def _check_colour_camera(view: dict) -> None:
-    """One-line errors for the colour camera's ranges (the keys' types are checked with the config)."""
-    def pair(key, low, high):
-        value = view.get(key)
+def _check_colour_camera(view: dict, colour: dict) -> None:
+    """One-line errors for the colour camera's ranges."""
+    def pair(key, low, high, section=view, name="view", closed=False):
+        value = section.get(key)
         if (not isinstance(value, (list, tuple)) or len(value) != 2
-                or not all(isinstance(v, (int, float)) and low < v < high for v in value) or value[0] > value[1]):
-            raise AffordlearnError(f"synth config: view.{key}={value} must be [low, high] with {low} < low <= high < {high}")
+                or not all(isinstance(v, (int, float)) and (low <= v if closed else low < v) and v < high
+                           for v in value) or value[0] > value[1]):
+            raise AffordlearnError(f"synth config: {name}.{key}={value} must be [low, high] with "
+                                   f"{low:g} {'<=' if closed else '<'} low <= high < {high}")
 
     pair("exposure", 0, float("inf"))
+    for key in ("blur_sigma", "noise"):
+        pair(key, 0, float("inf"), colour, "colour", closed=True)
     if not 0 <= float(view.get("white_balance", 0)) < 1:
         raise AffordlearnError(f"synth config: view.white_balance={view['white_balance']} must be in [0, 1)")
     if view.get("mean_grey") is not None:
@@ -89,14 +93,23 @@ def write_part_labels(path: Path, part: np.ndarray) -> None:
         raise AffordlearnError(f"{path}: could not write image")
 
 
+def _colour_camera(colour: dict, view_seed) -> tuple[float, float]:
+    """(blur sigma, noise) of one capture, each uniform in its configured [low, high] (domain
+    randomisation; low = high fixes it), from a stream of its own so the view's draws stay as they are."""
+    rng = np.random.default_rng(np.random.SeedSequence([*list(view_seed), 7]))
+    blur_sigma, noise = (float(rng.uniform(*colour[key])) for key in ("blur_sigma", "noise"))
+    return blur_sigma, noise
+
+
 def render_capture(job: CaptureJob, root: str, s: dict) -> dict:
     """Render one capture and write its colour, depth and truth mask; return its truth row."""
     started = time.process_time()
     rng = np.random.default_rng(np.random.SeedSequence(list(job.view_seed)))
     view = sample_view(job.instance, rng, _ranges(s))
     parts = build_parts(job.instance)
-    out = render(parts, view, _intrinsics(s), KinectParams(**s["kinect"]),
-                 blur_sigma=float(s["colour"]["blur_sigma"]), colour_noise=float(s["colour"]["noise"]))
+    blur_sigma, colour_noise = _colour_camera(s["colour"], job.view_seed)
+    out = render(parts, view, _intrinsics(s), KinectParams(**s["kinect"]), blur_sigma=blur_sigma,
+                 colour_noise=colour_noise)
     folder = Path(root) / "captures" / job.object_id
     folder.mkdir(parents=True, exist_ok=True)
     _write_rgb(folder / _rgb_name(job.capture, s), out["rgb"], s)
@@ -117,8 +130,9 @@ def render_capture(job: CaptureJob, root: str, s: dict) -> dict:
         "pose": json.dumps({"pose": view.pose, "rotation": view.object_rotation, "translation": view.object_translation}),
         "camera": json.dumps({"position": view.camera_position, "rotation_camera_to_world": view.camera_rotation,
                               "intrinsics": asdict(_intrinsics(s)), "depth_shift_px": view.misregistration}),
-        "scene": json.dumps({k: v for k, v in view.to_json().items() if k not in (
-            "object_rotation", "object_translation", "camera_position", "camera_rotation", "misregistration")}),
+        "scene": json.dumps({**{k: v for k, v in view.to_json().items() if k not in (
+            "object_rotation", "object_translation", "camera_position", "camera_rotation", "misregistration")},
+            "blur_sigma": blur_sigma, "colour_noise": colour_noise}),
         "_cpu_seconds": time.process_time() - started,
     }
 
@@ -173,7 +187,7 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
     if not 2 * n_objects <= n_captures <= 3 * n_objects:
         raise AffordlearnError(
             f"synth config: n_captures={n_captures} must be 2-3 views per object (n_objects={n_objects})")
-    _check_colour_camera(s["view"])
+    _check_colour_camera(s["view"], s["colour"])
     if s["rgb_format"] not in ("jpg", "png"):
         raise AffordlearnError(f"synth config: rgb_format must be jpg or png, not {s['rgb_format']!r}")
     seed = int(cfg.seed)

@@ -44,9 +44,9 @@ view:                        # how captures vary
   exposure: [0.9, 1.15]      # colour camera gain (when mean_grey is null)
   mean_grey: null            # auto exposure: the gain that gives the frame a mean 8-bit grey in this range; null: `exposure`
   white_balance: 0.06        # each channel's gain within 1 -/+ this
-colour:
-  blur_sigma: 0.8            # optics of the Kinect's colour camera
-  noise: 0.016               # sensor noise (fraction of full scale)
+colour:                      # each uniform per capture in [low, high] (domain randomisation); low = high fixes it
+  blur_sigma: [0.8, 0.8]     # optics of the Kinect's colour camera (Gaussian sigma, px)
+  noise: [0.016, 0.016]      # sensor noise (standard deviation, fraction of full scale)
 materials:                   # material image folder for the material classifier
   crops_per_class: 40
   size_px: 96
