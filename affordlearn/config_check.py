@@ -139,6 +139,7 @@ RULES: dict[str, Callable[[Any], None]] = {
     "evaluate.svm_loss": one_of("squared_hinge", "hinge"),
     "evaluate.ablation_dims": list_of(integer(1), "integers >= 1"),
     "threshold": number(0.0, 1.0),
+    "features.crop_background": one_of("keep", "neutral"),
     "shards": integer(1),
     "shard": integer(0, also=(None,)),
 }

@@ -6,6 +6,7 @@ at the whole capture, so the table and the room behind the object do not dominat
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 
 
@@ -58,7 +59,14 @@ def padded_bbox(
     return row0, row1, col0, col1
 
 
-def object_crop(rgb: np.ndarray, mask: np.ndarray, pad: float = 0.1) -> np.ndarray:
+#: ImageNet's mean colour (uint8 RGB): normalised, it is the CNN's zero input.
+NEUTRAL_RGB = (124, 116, 104)
+#: Object pixels are taken this far beyond the mask (px) when the background is neutralised: the
+#: mask's edge misses a pixel or two of the object's silhouette, and colour and depth are shifted.
+BACKGROUND_MARGIN_PX = 2
+
+
+def object_crop(rgb: np.ndarray, mask: np.ndarray, pad: float = 0.1, background: str = "keep") -> np.ndarray:
     """The object's image patch: mask bounding box padded by ``pad`` per side, clipped.
 
     Parameters
@@ -69,6 +77,10 @@ def object_crop(rgb: np.ndarray, mask: np.ndarray, pad: float = 0.1) -> np.ndarr
     pad : float
         Margin per side as a fraction of the box size (0.1 keeps a little context, which helps
         the CNN as in R-CNN's context padding).
+    background : {"keep", "neutral"}
+        ``neutral`` paints every pixel farther than ``BACKGROUND_MARGIN_PX`` from the mask in
+        ``NEUTRAL_RGB``, so that what the crop shows around the object (a table, a cloth) does
+        not enter the CNN embedding or the material classifier.
 
     Returns
     -------
@@ -77,5 +89,12 @@ def object_crop(rgb: np.ndarray, mask: np.ndarray, pad: float = 0.1) -> np.ndarr
     rgb = np.asarray(rgb)
     if rgb.shape[:2] != np.shape(mask)[:2]:
         raise ValueError(f"image is {rgb.shape[:2]} but mask is {np.shape(mask)[:2]}")
+    if background not in ("keep", "neutral"):
+        raise ValueError(f"background must be keep or neutral, not {background!r}")
     r0, r1, c0, c1 = padded_bbox(mask, pad)
-    return np.ascontiguousarray(rgb[r0:r1, c0:c1])
+    crop = np.array(rgb[r0:r1, c0:c1], order="C")
+    if background == "neutral":
+        size = 2 * BACKGROUND_MARGIN_PX + 1
+        near = cv2.dilate(np.asarray(mask[r0:r1, c0:c1], np.uint8), np.ones((size, size), np.uint8)) > 0
+        crop[~near] = NEUTRAL_RGB
+    return crop

@@ -46,6 +46,7 @@ class FeatureParams:
     hog_words: int = 40
     hog_patch_px: int = 96
     crop_pad: float = 0.1
+    crop_background: str = "keep"
     primitive_voxel_m: float = 0.004
     primitive_tolerance_m: float = 0.005
     primitive_max_angle_deg: float = 30.0
@@ -67,6 +68,7 @@ class FeatureParams:
             hog_words=int(hog["words"]),
             hog_patch_px=int(hog["patch_px"]),
             crop_pad=float(cfg["crop_pad"]),
+            crop_background=str(cfg["crop_background"]),
             primitive_voxel_m=float(prim["voxel_m"]),
             primitive_tolerance_m=float(prim["tolerance_m"]),
             primitive_max_angle_deg=float(prim["max_angle_deg"]),
@@ -220,7 +222,7 @@ def describe_capture(
     t = time.perf_counter()
     hog = hog_cell_descriptors(rgb, mask, patch_size=params.hog_patch_px, pad=params.crop_pad)
     seconds["hog"] = time.perf_counter() - t
-    crop = object_crop(rgb, mask, pad=params.crop_pad)
+    crop = object_crop(rgb, mask, pad=params.crop_pad, background=params.crop_background)
     return CaptureDescription(len(xyz), geometric, histograms, point_codes, stats, fpfh, hog, crop, seconds)
 
 
