@@ -101,3 +101,24 @@ def test_object_crop_is_the_padded_clipped_bounding_box():
         object_crop(rgb, np.zeros((120, 160), dtype=bool))
     with pytest.raises(ValueError):
         object_crop(rgb, np.ones((10, 10), dtype=bool))
+
+
+def test_neutral_background_paints_the_crop_beyond_the_mask_margin():
+    from affordlearn.features.crop import BACKGROUND_MARGIN_PX, NEUTRAL_RGB
+
+    rgb = np.full((120, 160, 3), 200, dtype=np.uint8)
+    mask = mask_at((40, 80), (50, 110))
+    kept = object_crop(rgb, mask, pad=0.25)
+    crop = object_crop(rgb, mask, pad=0.25, background="neutral")
+    assert crop.shape == kept.shape == (60, 90, 3)  # the same box: 10 rows and 15 columns of margin
+    np.testing.assert_array_equal(kept, 200)
+    inside = mask_at((10 - BACKGROUND_MARGIN_PX, 50 + BACKGROUND_MARGIN_PX),
+                     (15 - BACKGROUND_MARGIN_PX, 75 + BACKGROUND_MARGIN_PX), shape=(60, 90))
+    np.testing.assert_array_equal(crop[inside], 200)  # the object and 2 px round it
+    np.testing.assert_array_equal(crop[~inside], np.broadcast_to(NEUTRAL_RGB, (int((~inside).sum()), 3)))
+    # normalised as ImageNet's input, the neutral colour is (nearly) the zero input
+    from affordlearn.features.cnn import IMAGENET_MEAN
+    np.testing.assert_allclose(np.array(NEUTRAL_RGB) / 255.0, IMAGENET_MEAN, atol=0.002)
+    assert rgb[0, 0, 0] == 200  # the image itself is untouched
+    with pytest.raises(ValueError, match="keep or neutral"):
+        object_crop(rgb, mask, background="black")
