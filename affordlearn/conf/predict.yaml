@@ -8,3 +8,6 @@ defaults:
 
 model: null              # train artifact: its key or folder (null = latest complete train artifact)
 threshold: 0.5           # an affordance is predicted when its mean kNN vote share reaches this
+lmca_score: vote         # vote: each split's k-NN vote share (the paper's classifier); soft: every training capture
+                         # votes with exp(-d^2) in the split's learnt space, the classes' weights averaged over their
+                         # sizes, as transfer's lmca_score=soft: a continuous score to rank captures by

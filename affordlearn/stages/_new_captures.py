@@ -87,12 +87,14 @@ def predict_affordances(
     model: dict[str, np.ndarray],
     n_neighbors: int,
     balanced: bool = False,
+    score: str = "vote",
 ) -> tuple[np.ndarray, int]:
     """Mean kNN vote share over the trained splits of one affordance, and how many splits voted.
 
     ``balanced``: each split's votes weigh one over their class's size (see
-    :func:`~affordlearn.evaluation.protocol.balanced_vote_share`)."""
-    shares = list(split_vote_shares(X_train, X_new, model, n_neighbors, balanced=balanced).values())
+    :func:`~affordlearn.evaluation.protocol.balanced_vote_share`); ``score="soft"``: the soft vote
+    (:func:`split_vote_shares`)."""
+    shares = list(split_vote_shares(X_train, X_new, model, n_neighbors, balanced=balanced, score=score).values())
     if not shares:
         return np.full(X_new.shape[0], np.nan), 0
     return np.mean(shares, axis=0), len(shares)

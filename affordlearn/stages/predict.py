@@ -6,7 +6,8 @@ trained with and ``features.reuse_models_from=<its features key>``, so the new c
 same codebooks and material model. Every trained split then votes: the new capture is
 standardised with that split's scaler, projected by its L, and its k nearest training captures
 vote. The vote share is the mean over splits; an affordance is predicted when it reaches
-``threshold``.
+``threshold``. ``lmca_score=soft`` replaces each split's k-NN vote by its soft vote (every
+training capture votes with exp(-d^2), class-balanced), as transfer scores LMCA-R.
 
 Writes ``predictions.csv`` (capture, affordance, vote_share, predicted, n_models),
 ``affordances.csv`` (one row per capture: its predicted affordances and every vote share) and
@@ -62,6 +63,9 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
         raise AffordlearnError(f"{new.path / 'features.npz'}: columns differ from the model's features {features.key}")
     n_neighbors = int(train.config.get("lmca", {}).get("n_neighbors", 3))
     threshold = float(cfg.get("threshold", 0.5))
+    score = str(cfg.get("lmca_score", "vote"))
+    if score not in ("vote", "soft"):
+        raise AffordlearnError(f"lmca_score={score}: expected vote or soft")
     affordances = list(train.config.get("affordances", []))
 
     def build(out: artifacts.Staging) -> None:
@@ -73,7 +77,7 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
                 continue
             if not np.array_equal(model["captures"].astype(str), train_captures):
                 raise AffordlearnError(f"{files.model_path(train, affordance)}: captures differ from features artifact {features.key}")
-            share, n_models = predict_affordances(X_train, X_new, model, n_neighbors)
+            share, n_models = predict_affordances(X_train, X_new, model, n_neighbors, score=score)
             shares[affordance] = share
             rows += [{"capture": c, "affordance": affordance, "vote_share": float(v),
                       "predicted": int(v >= threshold), "n_models": n_models} for c, v in zip(new_captures, share)]
@@ -88,12 +92,14 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
         pd.DataFrame(wide).to_csv(out.dir / "affordances.csv", index=False)
         (out.dir / "predictions.json").write_text(json.dumps(per_capture, indent=2))
         out.count(captures=int(new_captures.size), affordances=len(shares))
-        out.note("method", f"mean over trained splits of the {n_neighbors}-NN vote share in each split's "
-                 f"LMCA-R space; predicted when >= {threshold}")
+        vote = (f"{n_neighbors}-NN vote share" if score == "vote"
+                else "soft vote share (every training capture votes with exp(-d^2), class-balanced)")
+        out.note("method", f"mean over trained splits of the {vote} in each split's LMCA-R space; "
+                 f"predicted when >= {threshold}")
         for capture, info in per_capture.items():
             log.info("predict: %s affords %s", capture, ", ".join(info["affordances"]) or "nothing")
 
-    return artifacts.produce(cfg, "predict", config={"threshold": threshold},
+    return artifacts.produce(cfg, "predict", config={"threshold": threshold, "lmca_score": score},
                              inputs={"train": train, "features": new}, build=build)
 
 

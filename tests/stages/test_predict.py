@@ -9,7 +9,7 @@ import pytest
 
 import _evaluation_fakes as fakes  # noqa: E402
 
-from affordlearn import artifacts  # noqa: E402
+from affordlearn import artifacts, files  # noqa: E402
 from affordlearn.errors import AffordlearnError  # noqa: E402
 from affordlearn.evaluation.protocol import lmca_vote_share  # noqa: E402
 from affordlearn.stages import predict  # noqa: E402
@@ -88,6 +88,26 @@ def test_predict_votes_with_every_split(trained, tmp_path, monkeypatch):
     # a train artifact folder works as model= too and lands on the same artifact
     again = predict.run(fakes.compose("predict", outputs, [f"model={art.path}", f"captures={captures}"]))
     assert again.key == result.key
+
+    # the soft vote: the mean over splits of each split's soft vote share, same calls on these captures
+    soft = predict.run(fakes.compose("predict", outputs, [f"model={art.key}", f"captures={captures}",
+                                                          "lmca_score=soft"]))
+    assert soft.key != result.key and "soft vote" in soft.manifest["notes"]["method"]
+    soft_long = pd.read_csv(soft.path / "predictions.csv")
+    X_train, _, _, _ = files.load_features(features)
+    X_new, _, _ = files.read_feature_matrix(new)
+    model = files.read_model(art, "stirring", predict.MODEL_ARRAYS)
+    trained_splits = [s for s, status in enumerate(model["status"]) if str(status) == "ok"]
+    assert len(trained_splits) == 3
+    expected = np.mean([lmca_vote_share(X_train[model["train"][s]], model["y"][model["train"][s]], X_new,
+                                        model["L"][s], model["scaler_mean"][s], model["scaler_scale"][s], 3,
+                                        score="soft") for s in trained_splits], axis=0)
+    got = soft_long[soft_long["affordance"] == "stirring"]["vote_share"].to_numpy(float)
+    np.testing.assert_allclose(got, expected, rtol=1e-5)
+    assert soft_long["vote_share"].between(0, 1).all()
+    assert json.loads((soft.path / "predictions.json").read_text())["New01"]["affordances"] == []
+    with pytest.raises(AffordlearnError, match="lmca_score=knn: expected vote or soft"):
+        predict.run(fakes.compose("predict", outputs, [f"model={art.key}", f"captures={captures}", "lmca_score=knn"]))
 
 
 def test_predict_bad_input(trained, tmp_path):
