@@ -97,3 +97,26 @@ def test_bad_config_is_a_one_line_error(tmp_path, bad, match):
     with pytest.raises(AffordlearnError, match=match):
         synth.run(cfg)
     assert not (tmp_path / "synth").exists() or not any((tmp_path / "synth").iterdir())
+
+
+def test_colour_camera_ranges_are_drawn_per_capture_and_leave_the_views_alone(small_synth, tmp_path):
+    from affordlearn.stages import synth
+
+    art, _ = small_synth
+    randomised = synth.run(compose_cfg("synth", [f"outputs_root={tmp_path}", *SMALL,
+                                                 "synth.colour.noise=[0.0,0.03]", "synth.colour.blur_sigma=[0.5,1.5]"]))
+
+    def scenes(artifact):
+        rows = list(csv.DictReader(open(artifact.path / "truth" / "truth.csv")))
+        return {r["capture"]: json.loads(r["scene"]) for r in rows}
+
+    fixed, drawn = scenes(art), scenes(randomised)
+    assert {s["colour_noise"] for s in fixed.values()} == {0.016} and {s["blur_sigma"] for s in fixed.values()} == {0.8}
+    noise = [s["colour_noise"] for s in drawn.values()]
+    blur = [s["blur_sigma"] for s in drawn.values()]
+    assert len(set(noise)) == len(noise) == 5 and all(0.0 <= v <= 0.03 for v in noise)
+    assert len(set(blur)) == 5 and all(0.5 <= v <= 1.5 for v in blur)
+    # every other draw of the views (light, surface, exposure, noise seed, ...) is the default run's
+    strip = ("colour_noise", "blur_sigma")
+    assert {c: {k: v for k, v in s.items() if k not in strip} for c, s in drawn.items()} == \
+           {c: {k: v for k, v in s.items() if k not in strip} for c, s in fixed.items()}
