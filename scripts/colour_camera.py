@@ -12,10 +12,11 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-import cv2
 import numpy as np
 
 from affordlearn.capture.colour_camera import frame_statistics
+from affordlearn.capture.io import read_rgb
+from affordlearn.errors import AffordlearnError
 
 
 def folder_statistics(folder: Path) -> dict[str, np.ndarray]:
@@ -24,10 +25,10 @@ def folder_statistics(folder: Path) -> dict[str, np.ndarray]:
         raise SystemExit(f"{folder}: no *_rgb.jpg or *_rgb.png images")
     rows = []
     for path in paths:
-        bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
-        if bgr is None:
-            raise SystemExit(f"{path}: not a readable image")
-        rows.append(frame_statistics(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)))
+        try:
+            rows.append(frame_statistics(read_rgb(path)))
+        except AffordlearnError as err:  # truncated, empty, not 8-bit, ...: one line, as every stage says it
+            raise SystemExit(str(err)) from None
     return {key: np.array([row[key] for row in rows]) for key in rows[0]}
 
 

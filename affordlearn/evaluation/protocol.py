@@ -176,6 +176,10 @@ def baseline_split(
     }
 
 
+#: How an LMCA-R map scores a new capture (``score`` of :func:`lmca_vote_share`).
+LMCA_SCORES = ("vote", "soft")
+
+
 def lmca_vote_share(
     X_train: np.ndarray,
     y_train: np.ndarray,

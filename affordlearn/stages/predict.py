@@ -26,6 +26,7 @@ from omegaconf import DictConfig
 
 from affordlearn import artifacts, files
 from affordlearn.errors import AffordlearnError
+from affordlearn.evaluation.protocol import LMCA_SCORES
 from affordlearn.stages._common import hydra_stage
 from affordlearn.stages._new_captures import extract_config, predict_affordances, trained_features
 
@@ -64,8 +65,8 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
     n_neighbors = int(train.config.get("lmca", {}).get("n_neighbors", 3))
     threshold = float(cfg.get("threshold", 0.5))
     score = str(cfg.get("lmca_score", "vote"))
-    if score not in ("vote", "soft"):
-        raise AffordlearnError(f"lmca_score={score}: expected vote or soft")
+    if score not in LMCA_SCORES:
+        raise AffordlearnError(f"lmca_score={score}: expected {' or '.join(LMCA_SCORES)}")
     affordances = list(train.config.get("affordances", []))
 
     def build(out: artifacts.Staging) -> None:

@@ -39,6 +39,7 @@ from affordlearn import artifacts, files
 from affordlearn.errors import AffordlearnError
 from affordlearn.evaluation import transfer as tr
 from affordlearn.evaluation.protocol import (
+    LMCA_SCORES,
     balanced_vote_share,
     baseline_transfer_split,
     lmca_refit_share,
@@ -175,7 +176,6 @@ def cv_chosen_params(model: dict[str, np.ndarray]) -> tuple[float, float]:
 
 
 CHOICES = ("groups", "c_lam")
-LMCA_SCORES = ("soft", "vote")
 
 
 def check_validation(cfg: DictConfig) -> None:

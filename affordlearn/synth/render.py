@@ -428,9 +428,6 @@ def _vignette(h: int, w: int) -> np.ndarray:
     return (1 - 0.25 * r2).astype(np.float32)
 
 
-_LUMA = np.array([0.299, 0.587, 0.114], np.float32)  # Rec. 601 weights of gamma-encoded R, G, B
-
-
 def _gamma(img: np.ndarray) -> np.ndarray:
     return _GAMMA_LUT[np.clip(img * (len(_GAMMA_LUT) - 1), 0, len(_GAMMA_LUT) - 1).astype(np.int32)]
 
@@ -443,11 +440,12 @@ def auto_exposure_gain(linear: np.ndarray, mean_grey: float, iterations: int = 4
     log of the gain finds it. A target the image cannot reach (black, or whiter than full clipping) gives the
     end of the search range.
     """
-    sample = np.asarray(linear, np.float32).reshape(-1, 3)
+    sample = np.asarray(linear, np.float32).reshape(-1, 1, 3)
     low, high = np.log(1e-3), np.log(1e3)
     for _ in range(iterations):
         middle = 0.5 * (low + high)
-        grey = float(np.mean(_gamma(sample * np.float32(np.exp(middle))) @ _LUMA)) * 255.0
+        encoded = _gamma(sample * np.float32(np.exp(middle)))
+        grey = float(np.mean(cv2.cvtColor(encoded, cv2.COLOR_RGB2GRAY))) * 255.0  # Rec. 601 luma
         low, high = (middle, high) if grey < mean_grey else (low, middle)
     return float(np.exp(0.5 * (low + high)))
 
