@@ -205,13 +205,20 @@ def _score_path(X_train, y_train, X_test, y_test, c, lams, n_components, n_neigh
     return scores, kept
 
 
+#: A refit keeping under this share of the columns its folds kept (mean) steps down the grid.
+REFIT_MIN_KEPT_RATIO = 0.5
+
+
 class LMCACV(TransformerMixin, ClassifierMixin, BaseEstimator):
     """LMCA-R with ``c`` and ``lam`` chosen by cross-validation, with GridSearchCV's habits.
 
     For every ``c`` the penalties form a log grid down from ``lam_max(c)`` (the
     smallest lambda that zeroes every column at the start, computed on all the
     data, as LassoCV's ``alpha_max``) to ``eps * lam_max(c)``, unless ``lams`` is
-    given. In every fold the target neighbours and the PCA start are computed
+    given. The objective sums over triplets, so lam_max grows with N; each fold
+    solves the same fractions of its own lam_max (``_fold_lams``), so that the
+    refit on all the data is as sparse as the solution the folds chose. In every
+    fold the target neighbours and the PCA start are computed
     once, the penalties of each ``c`` are solved as one warm-started path
     (ascending) and every solution is scored on the held-out part: by default the
     F1 of k-NN in its projected space (F1 of the second class for binary labels,
@@ -290,6 +297,9 @@ class LMCACV(TransformerMixin, ClassifierMixin, BaseEstimator):
         ``std_kept_share`` (share of the columns the fold's solution keeps).
     best_estimator_ : LMCAClassifier
         Refitted on all the data with the chosen pair (when ``refit``).
+    refit_steps_ : int
+        How many penalties the refit stepped down the grid because it kept under
+        ``REFIT_MIN_KEPT_RATIO`` of the columns its folds kept (``_sparser_than_its_folds``).
     n_splits_ : int
     classes_ : ndarray
     components_ : ndarray of shape (n_components, n_features)
@@ -390,6 +400,7 @@ class LMCACV(TransformerMixin, ClassifierMixin, BaseEstimator):
                     f"{self.n_neighbors + 1}: use fewer folds or more samples"
                 )
         self.lam_max_, self.lams_ = self._grid(X, y_index, cs, n_components)
+        fold_lams = [self._fold_lams(X[train], y_index[train], cs, n_components) for train, _ in folds]
         scorer = None if self.scoring is None else check_scoring(self, self.scoring)
         budget = self.max_iter if self.cv_max_iter is None else self.cv_max_iter
         order = np.argsort(self.lams_, axis=1, kind="stable")
@@ -398,7 +409,7 @@ class LMCACV(TransformerMixin, ClassifierMixin, BaseEstimator):
             delayed(_score_path)(
                 X[folds[number][0]], y_index[folds[number][0]],
                 X[folds[number][1]], y_index[folds[number][1]],
-                float(cs[c_index]), self.lams_[c_index, order[c_index]], n_components,
+                float(cs[c_index]), fold_lams[number][c_index, order[c_index]], n_components,
                 self.n_neighbors, budget, self.tol, classes, scorer, self.impostors,
             )
             for number, c_index in jobs
@@ -420,16 +431,62 @@ class LMCACV(TransformerMixin, ClassifierMixin, BaseEstimator):
         self.best_score_ = float(self.cv_results_["mean_test_score"][best])
         self.n_splits_ = len(folds)
         self.classes_ = classes
+        self.refit_steps_ = 0
         if self.refit:
             # A fresh estimator with the chosen pair, as GridSearchCV refits: the same fit as
             # LMCAClassifier(c=best_c, lam=best_lam).fit(X, y), so the map of a chosen pair
             # can be reproduced (or refitted at another n_components) without the grid.
-            self.best_estimator_ = LMCAClassifier(
-                n_components=n_components, n_neighbors=self.n_neighbors, c=self.best_c_,
-                lam=self.best_lam_, max_iter=self.max_iter, tol=self.tol,
-                impostors=self.impostors,
-            ).fit(X, y)
+            while True:
+                self.best_estimator_ = LMCAClassifier(
+                    n_components=n_components, n_neighbors=self.n_neighbors, c=self.best_c_,
+                    lam=self.best_lam_, max_iter=self.max_iter, tol=self.tol,
+                    impostors=self.impostors,
+                ).fit(X, y)
+                lower = self._sparser_than_its_folds(best, X.shape[1], fold_score.shape[:2])
+                if lower is None or callable(self.refit):
+                    break
+                best, self.refit_steps_ = lower, self.refit_steps_ + 1
+                self.best_index_ = best
+                self.best_params_ = dict(self.cv_results_["params"][best])
+                self.best_c_, self.best_lam_ = self.best_params_["c"], self.best_params_["lam"]
+                self.best_score_ = float(self.cv_results_["mean_test_score"][best])
         return self
+
+    def _sparser_than_its_folds(self, best, n_features, grid_shape):
+        """The next smaller penalty at the same c when the refit keeps under REFIT_MIN_KEPT_RATIO
+        of the columns its folds kept, else None.
+
+        Near lam_max a solution is the few columns that enter first, and which those are can
+        differ between the folds and all the data (on a planted 3-class set, the folds kept 4-5
+        of 60 columns at lam_max, both planted ones among them; the refit kept one planted and
+        one noise column). The folds' score then says nothing about the refit's map, so the
+        refit steps down the grid to a penalty whose map the folds did represent. Only for the
+        grid from lam_max (``lams=None``).
+        """
+        if self.lams is not None:
+            return None
+        c_index, lam_index = np.unravel_index(best, grid_shape)
+        kept = self.best_estimator_.selected_features_.size / n_features
+        if kept >= REFIT_MIN_KEPT_RATIO * self.cv_results_["mean_kept_share"][best] or lam_index + 1 >= grid_shape[1]:
+            return None
+        return int(np.ravel_multi_index((c_index, lam_index + 1), grid_shape))
+
+    def _fold_lams(self, X, y_index, cs, n_components):
+        """The penalties a fold's path solves: ``lams_`` at the fold's own scale.
+
+        The objective sums over triplets, so lam_max grows with N (on breast_cancer from
+        2 900 at N = 100 to 9 600 at N = 569): one absolute lambda is a stronger penalty
+        on a fold's 80 % than on all the data, and the refit would be denser than the
+        solution the folds chose. The grid is therefore a set of fractions of lam_max,
+        solved in each fold as fractions of the fold's lam_max and refitted as fractions
+        of the full data's (``lams_``, ``best_lam_``), as Lasso's data-normalised loss
+        lets one alpha carry. A given ``lams`` is taken as it is, in folds and refit.
+        """
+        if self.lams is not None:
+            return self.lams_
+        fold_max, _ = self._grid(X, y_index, cs, n_components)
+        scale = np.divide(fold_max, self.lam_max_, out=np.ones_like(fold_max), where=self.lam_max_ > 0)
+        return self.lams_ * scale[:, None]
 
     def _grid(self, X, y_index, cs, n_components):
         """(lam_max per c, penalties per c) on all the data."""

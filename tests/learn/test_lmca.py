@@ -45,6 +45,40 @@ def test_cv_chosen_lambda_selects_the_planted_features(planted_cv):
     assert cv.best_lam_ > 0
 
 
+def test_folds_solve_the_grid_as_fractions_of_their_own_lam_max(monkeypatch):
+    """lam_max grows with N, so each fold's path solves lams_ scaled by lam_max(fold) / lam_max(all)."""
+    from sklearn.datasets import make_classification
+    from sklearn.model_selection import StratifiedKFold
+
+    from affordlearn.learn import _path
+
+    X, y = make_classification(90, 12, n_informative=4, random_state=1)
+    X = StandardScaler().fit_transform(X)
+    solved = []
+    real_score_path = _path._score_path
+
+    def recording(X_train, y_train, X_test, y_test, c, lams, *args):
+        solved.append((len(X_train), c, np.sort(lams)))
+        return real_score_path(X_train, y_train, X_test, y_test, c, lams, *args)
+
+    monkeypatch.setattr(_path, "_score_path", recording)
+    cv = LMCACV(cs=(1.0, 10.0), n_lams=4, cv=3, random_state=0, cv_max_iter=5, max_iter=5).fit(X, y)
+    folds = list(StratifiedKFold(3, shuffle=True, random_state=0).split(X, y))
+    assert len(solved) == 3 * 2
+    for (n_train, c, lams), (number, c_index) in zip(solved, [(f, i) for f in range(3) for i in range(2)]):
+        train = folds[number][0]
+        assert n_train == train.size and c == (1.0, 10.0)[c_index]
+        ratio = lmca_lam_max(X[train], y[train], c=c) / cv.lam_max_[c_index]
+        assert 0.3 < ratio < 1.0  # a fold's lam_max is below the full data's
+        np.testing.assert_allclose(lams, np.sort(cv.lams_[c_index]) * ratio, rtol=1e-10)
+    # the refit takes the chosen fraction at the full data's scale: a pair of lams_ itself
+    assert cv.best_lam_ in cv.lams_[(1.0, 10.0).index(cv.best_c_)]
+    # a given lams is the user's own scale: solved as it is in every fold
+    solved.clear()
+    LMCACV(cs=(1.0,), lams=(5.0, 50.0), cv=3, random_state=0, cv_max_iter=5, max_iter=5).fit(X, y)
+    assert all(np.array_equal(lams, [5.0, 50.0]) for _, _, lams in solved)
+
+
 def test_cv_results_are_consistent(planted_cv):
     X, y, cv = planted_cv
     results = cv.cv_results_
@@ -254,3 +288,31 @@ def test_selection_best_takes_the_best_mean_and_one_se_the_sparsest_within_one_s
     assert LMCACV._choose(wider, np.array([1.0]), lams, "one_se") == (0, 0)
     with pytest.raises(ValueError, match="selection"):
         LMCACV(selection="median").fit(np.eye(8), np.repeat([0, 1], 4))
+
+
+def test_a_refit_much_sparser_than_its_folds_steps_down_the_grid():
+    """The multiclass planted data: at lam_max the refit keeps 2 columns (one of them noise)
+    where its folds kept 4-5, so the refit steps to the next smaller penalty."""
+    from affordlearn.learn._path import REFIT_MIN_KEPT_RATIO
+
+    rng = np.random.default_rng(11)
+    y = np.repeat([0, 1, 2], 50)
+    X = rng.normal(size=(150, 60))
+    X[:, 0] += 2.5 * (y == 1)
+    X[:, 1] += 2.5 * (y == 2)
+    X = StandardScaler().fit_transform(X)[::2]
+    y = y[::2]
+    cv = LMCACV(cv=3, random_state=0).fit(X, y)
+    assert cv.refit_steps_ >= 1
+    c_index, lam_index = np.unravel_index(cv.best_index_, cv.lams_.shape)
+    assert lam_index == cv.refit_steps_  # stepped down from the top of the grid, one penalty at a time
+    assert cv.best_lam_ == cv.lams_[c_index, lam_index] and cv.best_params_["lam"] == cv.best_lam_
+    kept = cv.best_estimator_.selected_features_.size / X.shape[1]
+    assert kept >= REFIT_MIN_KEPT_RATIO * cv.cv_results_["mean_kept_share"][cv.best_index_]
+    assert {0, 1} <= set(cv.selected_features_.tolist())
+    # the refit at lam_max alone is the sparse map the guard refused
+    top = LMCAClassifier(c=cv.best_c_, lam=float(cv.lams_[c_index, 0])).fit(X, y)
+    assert top.selected_features_.size < REFIT_MIN_KEPT_RATIO * cv.cv_results_["mean_kept_share"][
+        np.ravel_multi_index((c_index, 0), cv.lams_.shape)] * X.shape[1]
+    # a given grid is the user's: no steps
+    assert LMCACV(cv=3, random_state=0, lams=(10.0, 100.0)).fit(X, y).refit_steps_ == 0
