@@ -238,8 +238,12 @@ class LMCACV(TransformerMixin, ClassifierMixin, BaseEstimator):
 
     Parameters
     ----------
-    cs : sequence of float, default=(1.0, 10.0)
-        Push weights to try (see :class:`LMCA` for why ``c`` has no units).
+    cs : sequence of float, default=(0.1, 1.0)
+        Push weights to try (see :class:`LMCA` for why ``c`` has no units). A weaker
+        push than the earlier (1, 10): on breast_cancer (25 splits, paired with NCA) the
+        grid (0.1, 1) scored -0.0006 (SE 0.0028) against NCA where (1, 10) scored -0.0031
+        (0.0021), wine and digits gained 0.004-0.005, and on the synthetic dataset the
+        best fixed pair of a 7 x 6 grid already had c = 0.1 (README, bench_lmca).
     lams : sequence of float or None, default=None
         Penalty weights to try for every ``c``; None: the grid from ``lam_max``.
     n_lams : int, default=7
@@ -327,7 +331,7 @@ class LMCACV(TransformerMixin, ClassifierMixin, BaseEstimator):
 
     def __init__(
         self,
-        cs=(1.0, 10.0),
+        cs=(0.1, 1.0),
         lams=None,
         n_lams=7,
         eps=1e-3,

@@ -82,7 +82,7 @@ def test_folds_solve_the_grid_as_fractions_of_their_own_lam_max(monkeypatch):
 def test_cv_results_are_consistent(planted_cv):
     X, y, cv = planted_cv
     results = cv.cv_results_
-    n_grid = 2 * 7  # cs=(1, 10) x n_lams=7
+    n_grid = 2 * 7  # cs=(0.1, 1) x n_lams=7
     assert len(results["params"]) == n_grid
     fold_score = np.column_stack([results[f"split{i}_test_score"] for i in range(5)])
     fold_kept = np.column_stack([results[f"split{i}_kept_share"] for i in range(5)])
@@ -292,7 +292,8 @@ def test_selection_best_takes_the_best_mean_and_one_se_the_sparsest_within_one_s
 
 def test_a_refit_much_sparser_than_its_folds_steps_down_the_grid():
     """The multiclass planted data: at lam_max the refit keeps 2 columns (one of them noise)
-    where its folds kept 4-5, so the refit steps to the next smaller penalty."""
+    where its folds kept 4-5, so the refit steps to the next smaller penalty. The grid of
+    c = (1, 10) is pinned: with it the chosen pair is at lam_max, where the guard acts."""
     from affordlearn.learn._path import REFIT_MIN_KEPT_RATIO
 
     rng = np.random.default_rng(11)
@@ -302,7 +303,7 @@ def test_a_refit_much_sparser_than_its_folds_steps_down_the_grid():
     X[:, 1] += 2.5 * (y == 2)
     X = StandardScaler().fit_transform(X)[::2]
     y = y[::2]
-    cv = LMCACV(cv=3, random_state=0).fit(X, y)
+    cv = LMCACV(cs=(1.0, 10.0), cv=3, random_state=0).fit(X, y)
     assert cv.refit_steps_ >= 1
     c_index, lam_index = np.unravel_index(cv.best_index_, cv.lams_.shape)
     assert lam_index == cv.refit_steps_  # stepped down from the top of the grid, one penalty at a time
@@ -315,4 +316,4 @@ def test_a_refit_much_sparser_than_its_folds_steps_down_the_grid():
     assert top.selected_features_.size < REFIT_MIN_KEPT_RATIO * cv.cv_results_["mean_kept_share"][
         np.ravel_multi_index((c_index, 0), cv.lams_.shape)] * X.shape[1]
     # a given grid is the user's: no steps
-    assert LMCACV(cv=3, random_state=0, lams=(10.0, 100.0)).fit(X, y).refit_steps_ == 0
+    assert LMCACV(cs=(1.0, 10.0), cv=3, random_state=0, lams=(10.0, 100.0)).fit(X, y).refit_steps_ == 0
