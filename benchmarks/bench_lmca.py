@@ -11,7 +11,7 @@ Target: at N = 186 training points, D = 234, d = 3, k = 3, one LMCA fit takes at
     python benchmarks/bench_lmca.py --paper-splits 0 # skip the 25-split repeat of the F1 comparison
     python benchmarks/bench_lmca.py --band-splits 25 # the band section over 25 splits (~6 min)
 
-Data: the latest features artifact with one affordance column of its labels.csv (the one whose
+Data: the latest features artifact (of synthetic captures, if any) with one affordance column of its labels.csv (the one whose
 positive share is nearest 15 %), else a generator: 266 samples, 20 informative columns (two
 clusters per class, 15 % positives), 20 redundant linear mixtures of them, 194 noise columns.
 Five stratified 70/30 splits (seed 0); a StandardScaler is fitted on each training part.
@@ -97,12 +97,29 @@ report = {"seconds": times, "cpu": cpu_times, "sklearn": sklearn.__version__}
 """
 
 
+def from_synthetic_captures(path: Path) -> bool:
+    """Whether the features artifact holding `path` was extracted from a synth dataset (the
+    dataset its manifest's segment input names), as train's input is; transfer's real
+    captures are not (their features name the synthetic artifact only as their models)."""
+    import json
+
+    try:
+        segment = json.loads((path.parent / "manifest.json").read_text())["inputs"]["segment"]
+        return str(segment["dataset"]).startswith("synth ")
+    except (OSError, ValueError, KeyError, TypeError):
+        return False
+
+
 def latest_features(outputs: Path):
-    """(X, labels, path) of the latest features artifact with labels under `outputs`, or None."""
+    """(X, labels, path) of the latest features artifact with labels under `outputs`, or None.
+
+    Artifacts extracted from synthetic captures come first: a `make paper-tables` root also
+    holds the features of transfer's real captures, written after the synthetic ones.
+    """
     candidates = sorted(
         (p for p in (outputs / "features").glob("*/features.npz")
          if (p.parent / "labels.csv").is_file()),
-        key=lambda p: p.stat().st_mtime,
+        key=lambda p: (from_synthetic_captures(p), p.stat().st_mtime),
     )
     if not candidates:
         return None

@@ -108,7 +108,8 @@ def l1_selection_knn():
 
     pipeline = Pipeline([
         ("select", SelectFromModel(LogisticRegression(l1_ratio=1.0, solver="saga",
-                                                      C=1.0, max_iter=2000, tol=1e-3))),
+                                                      C=1.0, max_iter=2000, tol=1e-3,
+                                                      random_state=0))),
         ("knn", KNeighborsClassifier(n_neighbors=3)),
     ])
     return GridSearchCV(pipeline, {"select__estimator__C": np.logspace(-2, 2, 5)},
