@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 from omegaconf import DictConfig, OmegaConf
+from sklearn.preprocessing import StandardScaler
 
 from affordlearn import artifacts, files
 from affordlearn.errors import AffordlearnError
@@ -49,6 +50,8 @@ from affordlearn.evaluation.protocol import (
 from affordlearn.evaluation.splits import split_seeds
 from affordlearn.evaluation.tables import render_latex, render_markdown
 from affordlearn.files import affordance_columns, binary_labels, load_cnn, load_features, read_groups
+from affordlearn.learn import lmca_lam_max
+from affordlearn.learn._path import lam_grid
 from affordlearn.learn._solver import principal_axes
 from affordlearn.parallel import parallel_map
 from affordlearn.stages._analysis import save_figure
@@ -90,6 +93,25 @@ def real_labels(labels: pd.DataFrame, trained: list[str], labels_path) -> tuple[
     return present, [a for a in trained if a not in available]
 
 
+def refit_lam(X: np.ndarray, y: np.ndarray, model: dict[str, Any], c: float, value: float, relative: bool) -> float:
+    """The lambda a refit on (X, y) uses for a chosen (c, value): ``value`` itself, or, for a choice made
+    on train's grid from lam_max (``relative``), that fraction of lam_max on the standardised X at c,
+    as LMCACV's folds and refit resolve their grid."""
+    if not relative:
+        return float(value)
+    X_std = StandardScaler().fit_transform(X)
+    lam_max = lmca_lam_max(X_std, np.asarray(y, dtype=int), c=float(c), n_components=int(model["n_components"]),
+                           n_neighbors=int(model["n_neighbors"]))
+    return float(value) * lam_max
+
+
+def _refit_share(X: np.ndarray, y: np.ndarray, X_new: np.ndarray, model: dict[str, Any],
+                 choice: tuple[float, float, bool], seed: int, score: str, balanced: bool = False) -> np.ndarray:
+    c, value, relative = choice
+    lam = refit_lam(X, y, model, c, value, relative)
+    return lmca_refit_share(X, y, X_new, model, c, lam, seed, score=score, balanced=balanced)
+
+
 def _validation_job(item: dict[str, Any], X: np.ndarray, X_val: np.ndarray, y: dict[str, np.ndarray],
                     y_val: dict[str, np.ndarray], objects_val: np.ndarray, model: dict[str, Any], seed: int,
                     score: str) -> float:
@@ -97,8 +119,7 @@ def _validation_job(item: dict[str, Any], X: np.ndarray, X_val: np.ndarray, y: d
     keep = item["keep"]
 
     def share(affordance: str) -> np.ndarray:
-        c, lam = item["params"][affordance]
-        return lmca_refit_share(X[:, keep], y[affordance], X_val[:, keep], model, c, lam, seed, score=score)
+        return _refit_share(X[:, keep], y[affordance], X_val[:, keep], model, item["params"][affordance], seed, score)
 
     return tr.mean_validation_auc(share, y_val, np.ones(X_val.shape[0], bool), objects_val)
 
@@ -166,13 +187,33 @@ def shared_groups_lmca(cfg: DictConfig, out: artifacts.Staging, X: np.ndarray, X
     return scores
 
 
-def cv_chosen_params(model: dict[str, np.ndarray]) -> tuple[float, float]:
-    """The (c, lambda) the trained splits chose most often (the smaller c, then lambda, on ties)."""
+def cv_chosen_params(model: dict[str, np.ndarray]) -> tuple[float, float, bool]:
+    """(c, value, relative): the (c, lambda) the trained splits chose most often (the smaller c, then
+    lambda, on ties).
+
+    With train's grid from lam_max every split solves its own lambdas (fractions of its own lam_max),
+    so no two splits share a lambda and the most frequent pair would be the first, the least
+    regularised. The choice is then counted as (c, lambda / the split's lam_max at c), and returned
+    as that fraction (``relative``), for :func:`refit_lam` to resolve on the refit's data.
+    """
     ok = np.asarray(model["status"]).astype(str) == "ok"
-    pairs = sorted(zip(np.asarray(model["c"], float)[ok], np.asarray(model["lam"], float)[ok]))
-    values, counts = np.unique(np.asarray(pairs), axis=0, return_counts=True)
-    c, lam = values[int(np.argmax(counts))]
-    return float(c), float(lam)
+    c = np.asarray(model["c"], float)[ok]
+    lam = np.asarray(model["lam"], float)[ok]
+    lam_max = np.asarray(model["lam_max"], float)[ok]  # NaN for a fixed lmca.lams
+    relative = bool(np.isfinite(lam_max).all())
+    if relative:
+        c_index = np.searchsorted(np.asarray(model["cs"], float), c)
+        # rounded in log10 so that one grid point's fraction compares equal across splits
+        lam = 10.0 ** np.round(np.log10(lam / lam_max[np.arange(c.size), c_index]), 6)
+    values, counts = np.unique(np.column_stack([c, lam]), axis=0, return_counts=True)
+    chosen_c, chosen_lam = values[int(np.argmax(counts))]
+    return float(chosen_c), float(chosen_lam), relative
+
+
+def choice_text(choice: tuple[float, float, bool]) -> str:
+    """``"c,lambda"``, or ``"c,fraction*lam_max"`` for a choice on the grid from lam_max."""
+    c, value, relative = choice
+    return f"{c:g},{value:g}*lam_max" if relative else f"{c:g},{value:g}"
 
 
 CHOICES = ("groups", "c_lam")
@@ -226,7 +267,11 @@ def validated_lmca(cfg: DictConfig, out: artifacts.Staging, X: np.ndarray, X_rea
     fold = validation_folds(cfg, objects)
     seed = int(cfg.seed)
     base = {a: cv_chosen_params(models[a]) for a in y_real}
-    grid = [(float(c), float(lam)) for c in lmca["cs"] for lam in lmca["lams"]]
+    if lmca.get("lams") is not None:
+        grid = [(float(c), float(lam), False) for c in lmca["cs"] for lam in lmca["lams"]]
+    else:  # train's grid from lam_max: its fractions, resolved on the refit's data (refit_lam)
+        grid = [(float(c), float(fraction), True) for c in lmca["cs"]
+                for fraction in lam_grid(1.0, int(lmca["n_lams"]), float(lmca["eps"]))]
     scores = {a: np.full(X_real.shape[0], np.nan) for a in y_real}
     rows = []
     for f in range(int(vcfg.folds)):
@@ -255,13 +300,12 @@ def validated_lmca(cfg: DictConfig, out: artifacts.Staging, X: np.ndarray, X_rea
             aucs = parallel_map(run_job, [{"keep": keep, "params": o} for o in options], n_jobs=int(cfg.n_jobs),
                                 desc=f"transfer validation fold {f + 1}: c, lambda")
             best = int(np.nanargmax(aucs)) if np.any(np.isfinite(aucs)) else 0
-            params, chosen = options[best], "cv" if best == 0 else f"{grid[best - 1][0]:g},{grid[best - 1][1]:g}"
+            params, chosen = options[best], "cv" if best == 0 else choice_text(grid[best - 1])
         validation_auc = run_job({"keep": keep, "params": params})
         for a in y_real:
-            c, lam = params[a]
             # the vote as every other row casts it (the validation above ranks by AUC, which balancing leaves alone)
-            scores[a][test] = lmca_refit_share(X[:, keep], y_syn[a], X_real[test][:, keep], lmca, c, lam, seed,
-                                               score=str(cfg.lmca_score), balanced=cfg.vote == "balanced")
+            scores[a][test] = _refit_share(X[:, keep], y_syn[a], X_real[test][:, keep], lmca, params[a], seed,
+                                           score=str(cfg.lmca_score), balanced=cfg.vote == "balanced")
         rows.append({"fold": f, "scored_objects": ";".join(sorted(set(objects[test]))),
                      "validation_objects": ";".join(sorted(set(objects[val]))),
                      "dropped_groups": ";".join(dropped), "c_lam": chosen, "kept_columns": int(keep.sum()),
@@ -332,7 +376,7 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
         jobs, models, test_train_ratio = [], {}, {}
         for affordance in scored:
             model = files.read_model(train, affordance, ("L", "scaler_mean", "scaler_scale", "train", "fold", "y",
-                                                         "status", "c", "lam", "captures"))
+                                                         "status", "c", "lam", "lam_max", "cs", "captures"))
             if not np.array_equal(model["captures"].astype(str), captures):
                 raise AffordlearnError(f"{train.path / 'models' / (affordance + '.npz')}: captures differ from "
                                        f"features artifact {features.key}")

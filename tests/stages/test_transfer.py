@@ -140,6 +140,54 @@ def test_real_validated_lmca_never_chooses_on_the_objects_it_scores(trained, tmp
                                                          "validation.folds=30"]))
 
 
+def test_cv_choice_on_the_grid_from_lam_max_is_a_fraction_of_each_split_s_lam_max():
+    """Every split solves its own lambdas: the choice is counted as (c, fraction of that split's lam_max)."""
+    lam_max = np.array([[100.0, 1000.0], [200.0, 2000.0], [400.0, 4000.0], [50.0, 500.0]])
+    model = {"status": np.array(["ok", "ok", "ok", "failed"]), "cs": np.array([0.1, 1.0]),
+             "c": np.array([0.1, 0.1, 1.0, 0.1]), "lam": np.array([1.0, 2.0, 40.0, 0.5]), "lam_max": lam_max}
+    # fractions 0.01, 0.01 (at c = 0.1) and 0.01 (at c = 1): (0.1, 0.01) twice; the failed split is not counted
+    assert transfer.cv_chosen_params(model) == (0.1, pytest.approx(0.01), True)
+    assert transfer.choice_text((0.1, 0.01, True)) == "0.1,0.01*lam_max"
+    fixed = dict(model, lam=np.array([30.0, 10.0, 30.0, 10.0]), lam_max=np.full((4, 2), np.nan))
+    assert transfer.cv_chosen_params(fixed) == (0.1, 10.0, False)  # a fixed lmca.lams: the lambdas themselves
+    assert transfer.choice_text((0.1, 10.0, False)) == "0.1,10"
+
+
+def test_refit_lam_resolves_a_fraction_on_the_refit_data():
+    from sklearn.preprocessing import StandardScaler
+
+    from affordlearn.learn import lmca_lam_max
+
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(60, 8)) * np.arange(1, 9)
+    y = (X[:, 0] + rng.normal(size=60) > 0).astype(int)
+    model = {"n_components": 2, "n_neighbors": 3}
+    expected = 0.05 * lmca_lam_max(StandardScaler().fit_transform(X), y, c=0.1, n_components=2, n_neighbors=3)
+    assert transfer.refit_lam(X, y, model, 0.1, 0.05, True) == pytest.approx(expected, rel=1e-12)
+    assert transfer.refit_lam(X, y, model, 0.1, 7.5, False) == 7.5
+
+
+def test_real_validated_lmca_on_a_model_trained_with_the_grid_from_lam_max(tmp_path_factory, tmp_path, monkeypatch):
+    """train's default grid (lams=null): the validated row runs and chooses among the grid's fractions."""
+    from affordlearn.stages import extract, train
+
+    outputs = tmp_path_factory.mktemp("lam_max_grid")
+    fakes.make_features_artifact(outputs)
+    art = train.run(fakes.compose("train", outputs, ["split.n_splits=3", "lmca.cs=[1.0]", "lmca.lams=null",
+                                                     "lmca.n_lams=3", "lmca.eps=0.01", "lmca.max_iter=60",
+                                                     "n_jobs=1"]))
+    real = _real_features(outputs)
+    monkeypatch.setattr(extract, "run", lambda cfg: real)
+    result = transfer.run(fakes.compose("transfer", outputs, [
+        f"inputs.train={art.key}", f"captures={tmp_path}", "n_jobs=1", "validation.folds=2", "baselines=[]",
+        "shared_groups.max_shift_auc=null"]))
+    folds = pd.read_csv(result.path / "validation.csv")
+    grid = {"cv"} | {f"1,{fraction:g}*lam_max" for fraction in (1.0, 0.1, 0.01)}
+    assert set(folds["c_lam"]) <= grid
+    table = pd.read_csv(result.path / "transfer.csv").set_index("affordance")
+    assert table.loc["average", "lmca_validated_auc"] > 0.85
+
+
 def test_shared_groups_leave_out_the_group_real_captures_shift(trained, tmp_path, monkeypatch):
     outputs, _, art = trained
     real = _real_features(outputs)
