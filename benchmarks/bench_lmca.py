@@ -11,9 +11,10 @@ Target: at N = 186 training points, D = 234, d = 3, k = 3, one LMCA fit takes at
     python benchmarks/bench_lmca.py --paper-splits 0 # skip the 25-split repeat of the F1 comparison
     python benchmarks/bench_lmca.py --band-splits 25 # the band section over 25 splits (~6 min)
 
-Data: the latest features artifact (of synthetic captures, if any) with one affordance column of its labels.csv (the one whose
-positive share is nearest 15 %), else a generator: 266 samples, 20 informative columns (two
-clusters per class, 15 % positives), 20 redundant linear mixtures of them, 194 noise columns.
+Data: the latest features artifact (of synthetic captures, if any) with one affordance column
+of its labels.csv (the one whose positive share is nearest 15 %), else a generator: 266 samples,
+20 informative columns (two clusters per class, 15 % positives), 20 redundant linear mixtures of
+them, 194 noise columns.
 Five stratified 70/30 splits (seed 0); a StandardScaler is fitted on each training part.
 
 Per split it times: LMCACV.fit with the grid and iteration budgets of conf/lmca/default.yaml
@@ -260,7 +261,7 @@ def main() -> None:
                         help="outputs root holding the features artifact (default: ./outputs)")
     parser.add_argument("--no-band", action="store_true",
                         help=f"skip the F1 comparison over every affordance with "
-                             f"{BAND[0]:.0%}-{BAND[1]:.0%} positives")
+                             f"{BAND[0] * 100:.0f}%%-{BAND[1] * 100:.0f}%% positives")  # %% for argparse
     parser.add_argument("--paper-splits", type=int, default=PAPER_SPLITS,
                         help=f"repeat the F1 comparison over this many splits, paired "
                              f"(default {PAPER_SPLITS}, the paper's protocol; <= {N_SPLITS} skips)")

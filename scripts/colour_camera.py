@@ -33,9 +33,9 @@ def folder_statistics(folder: Path) -> dict[str, np.ndarray]:
 
 
 def main(argv: list[str]) -> int:
-    if not argv:
+    if not argv or argv[0] in ("-h", "--help"):
         print(__doc__.strip().splitlines()[0] + "\nusage: python scripts/colour_camera.py FOLDER [FOLDER ...]")
-        return 2
+        return 0 if argv else 2
     print(f"{'folder':<50} {'frames':>6}  {'noise (grey levels)':>22}  {'mean grey':>18}  {'clipped %':>16}")
     for name in argv:
         stats = folder_statistics(Path(name))
