@@ -140,6 +140,7 @@ RULES: dict[str, Callable[[Any], None]] = {
     "evaluate.ablation_dims": list_of(integer(1), "integers >= 1"),
     "threshold": number(0.0, 1.0),
     "features.crop_background": one_of("keep", "neutral"),
+    "features.crop_shape": one_of("square", "box"),
     "shards": integer(1),
     "shard": integer(0, also=(None,)),
 }

@@ -66,7 +66,12 @@ NEUTRAL_RGB = (124, 116, 104)
 BACKGROUND_MARGIN_PX = 2
 
 
-def object_crop(rgb: np.ndarray, mask: np.ndarray, pad: float = 0.1, background: str = "keep") -> np.ndarray:
+#: How the crop's box is shaped (``features.crop_shape``).
+CROP_SHAPES = ("square", "box")
+
+
+def object_crop(rgb: np.ndarray, mask: np.ndarray, pad: float = 0.1, background: str = "keep",
+                shape: str = "box") -> np.ndarray:
     """The object's image patch: mask bounding box padded by ``pad`` per side, clipped.
 
     Parameters
@@ -81,6 +86,11 @@ def object_crop(rgb: np.ndarray, mask: np.ndarray, pad: float = 0.1, background:
         ``neutral`` paints every pixel farther than ``BACKGROUND_MARGIN_PX`` from the mask in
         ``NEUTRAL_RGB``, so that what the crop shows around the object (a table, a cloth) does
         not enter the CNN embedding or the material classifier.
+    shape : {"box", "square"}
+        ``square`` grows the box's shorter side to its longer one about the box centre before
+        padding (:func:`padded_bbox`), so that the CNN's square input keeps the object's aspect
+        ratio; ``box`` keeps the mask's box, which the resize to a square then stretches (a knife
+        becomes as wide as it is long).
 
     Returns
     -------
@@ -91,7 +101,9 @@ def object_crop(rgb: np.ndarray, mask: np.ndarray, pad: float = 0.1, background:
         raise ValueError(f"image is {rgb.shape[:2]} but mask is {np.shape(mask)[:2]}")
     if background not in ("keep", "neutral"):
         raise ValueError(f"background must be keep or neutral, not {background!r}")
-    r0, r1, c0, c1 = padded_bbox(mask, pad)
+    if shape not in CROP_SHAPES:
+        raise ValueError(f"shape must be one of {', '.join(CROP_SHAPES)}, not {shape!r}")
+    r0, r1, c0, c1 = padded_bbox(mask, pad, square=shape == "square")
     crop = np.array(rgb[r0:r1, c0:c1], order="C")
     if background == "neutral":
         size = 2 * BACKGROUND_MARGIN_PX + 1

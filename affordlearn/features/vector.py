@@ -47,6 +47,7 @@ class FeatureParams:
     hog_patch_px: int = 96
     crop_pad: float = 0.1
     crop_background: str = "keep"
+    crop_shape: str = "box"
     primitive_voxel_m: float = 0.004
     primitive_tolerance_m: float = 0.005
     primitive_max_angle_deg: float = 30.0
@@ -69,6 +70,7 @@ class FeatureParams:
             hog_patch_px=int(hog["patch_px"]),
             crop_pad=float(cfg["crop_pad"]),
             crop_background=str(cfg["crop_background"]),
+            crop_shape=str(cfg["crop_shape"]),
             primitive_voxel_m=float(prim["voxel_m"]),
             primitive_tolerance_m=float(prim["tolerance_m"]),
             primitive_max_angle_deg=float(prim["max_angle_deg"]),
@@ -222,7 +224,8 @@ def describe_capture(
     t = time.perf_counter()
     hog = hog_cell_descriptors(rgb, mask, patch_size=params.hog_patch_px, pad=params.crop_pad)
     seconds["hog"] = time.perf_counter() - t
-    crop = object_crop(rgb, mask, pad=params.crop_pad, background=params.crop_background)
+    crop = object_crop(rgb, mask, pad=params.crop_pad, background=params.crop_background,
+                       shape=params.crop_shape)
     return CaptureDescription(len(xyz), geometric, histograms, point_codes, stats, fpfh, hog, crop, seconds)
 
 

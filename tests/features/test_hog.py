@@ -122,3 +122,27 @@ def test_neutral_background_paints_the_crop_beyond_the_mask_margin():
     assert rgb[0, 0, 0] == 200  # the image itself is untouched
     with pytest.raises(ValueError, match="keep or neutral"):
         object_crop(rgb, mask, background="black")
+
+
+def test_square_crop_keeps_the_objects_aspect_ratio_for_the_cnn():
+    from affordlearn.features.cnn import INPUT_SIZE, imagenet_blob
+
+    # a 20 x 100 px bar (a knife seen from above) in the middle of a 240 x 320 image
+    rgb = np.zeros((240, 320, 3), dtype=np.uint8)
+    mask = mask_at((110, 130), (110, 210), shape=(240, 320))
+    rgb[mask] = 255
+    box = object_crop(rgb, mask, pad=0.1, shape="box")
+    square = object_crop(rgb, mask, pad=0.1, shape="square")
+    assert box.shape == (24, 120, 3)  # 10 % of 20 rows and of 100 columns on each side
+    assert square.shape == (120, 120, 3)  # grown to 100 x 100 about the box centre, then padded
+    np.testing.assert_array_equal(square, rgb[60:180, 100:220])
+    # resized to the CNN's input, the bar stays a bar in the square crop and fills the stretched one
+    bright = [(imagenet_blob([crop])[0, 0] > 0).mean() for crop in (box, square)]
+    assert bright[0] > 0.6
+    assert abs(bright[1] - 20 * 100 / 120 ** 2) < 0.02
+    assert INPUT_SIZE == 224
+    # near the image's edge the square is clipped, as the box is
+    corner = mask_at((0, 10), (280, 320), shape=(240, 320))
+    assert object_crop(rgb, corner, pad=0.0, shape="square").shape == (25, 40, 3)
+    with pytest.raises(ValueError, match="shape must be one of square, box"):
+        object_crop(rgb, mask, shape="round")
