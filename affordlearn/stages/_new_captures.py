@@ -46,7 +46,9 @@ def extract_config(cfg: DictConfig, features: artifacts.Artifact) -> DictConfig:
         if "seed" in features.config:
             ext.seed = int(features.config["seed"])
         if "features" in features.config:
-            ext.features = OmegaConf.create(features.config["features"])
+            # the artifact's settings over today's defaults: a key added since it was made (such as
+            # features.crop_shape) takes its default, which is what the older code did
+            ext.features = OmegaConf.merge(ext.features, OmegaConf.create(features.config["features"]))
         if seg_key:
             seg = artifacts.load(cfg.get("outputs_root", "outputs"), "segment", seg_key)
             if "segment" in seg.config:

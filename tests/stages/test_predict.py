@@ -6,6 +6,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from omegaconf import OmegaConf
 
 import _evaluation_fakes as fakes  # noqa: E402
 
@@ -126,6 +127,22 @@ def test_extract_config_copies_the_trained_feature_settings(trained, tmp_path):
     ext = extract_config(cfg, features)
     assert ext.features.reuse_models_from == features.key
     assert ext.seed == 0 and ext.outputs_root == str(outputs)
+
+
+def test_extract_config_gives_keys_added_since_an_artifact_was_made_their_defaults(trained, tmp_path):
+    import types
+
+    outputs, features, _ = trained
+    cfg = fakes.compose("predict", outputs, [f"captures={tmp_path}"])
+    settings = OmegaConf.to_container(extract_config(cfg, features).features)
+    assert settings["crop_shape"] == "box"
+    settings.pop("crop_shape")  # an artifact written before features.crop_shape existed ...
+    settings["crop_pad"] = 0.2  # ... with a setting of its own, which must be kept
+    made_earlier = types.SimpleNamespace(config={**features.config, "features": settings},
+                                         manifest=features.manifest, key=features.key)
+    ext = extract_config(cfg, made_earlier)
+    assert ext.features.crop_shape == "box" and ext.features.crop_pad == 0.2
+    assert ext.features.reuse_models_from == features.key
 
 
 def test_predict_takes_the_ingest_options_extract_takes(trained, tmp_path, tiny_dataset, capsys):
