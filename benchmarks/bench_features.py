@@ -12,10 +12,10 @@ Data: ../shared/data/doa-rgbd (every k-th capture), materials from ../shared/dat
 
 from __future__ import annotations
 
+import argparse
 import glob
 import json
 import os
-import sys
 import time
 from collections import defaultdict
 from pathlib import Path
@@ -49,7 +49,9 @@ def main() -> None:
     if not DOA.is_dir():
         print(f"bench_features: skipped ({DOA} absent)")
         return
-    n = int(sys.argv[1]) if len(sys.argv) > 1 else 30
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("n_captures", nargs="?", type=int, default=30, help="captures to time (default 30)")
+    n = parser.parse_args().n_captures
     depths = sorted(glob.glob(str(DOA / "*" / "*_depth.png")))
     depths = depths[:: max(1, len(depths) // n)][:n]
     k = check_intrinsics(json.loads((DOA / "intrinsics.json").read_text()))

@@ -14,9 +14,9 @@ Usage: python benchmarks/bench_image_features.py [n_captures]    (default 30)
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
-import sys
 import time
 from pathlib import Path
 
@@ -78,7 +78,9 @@ def main() -> None:
         print(f"skipped: {DOA} is absent")
         return
     cv2.setNumThreads(1)
-    n = int(sys.argv[1]) if len(sys.argv) > 1 else 30
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("n_captures", nargs="?", type=int, default=30, help="captures to time (default 30)")
+    n = parser.parse_args().n_captures
     items = captures(n)
     print(f"{len(items)} doa-rgbd captures, mask pixels: median {int(np.median([m.sum() for _, _, m in items]))}")
     embedder, reason = load_embedder(MODEL)

@@ -11,7 +11,7 @@ Run: OMP_NUM_THREADS=1 python benchmarks/bench_synth.py [n_captures]
 
 from __future__ import annotations
 
-import sys
+import argparse
 import tempfile
 import time
 from pathlib import Path
@@ -29,7 +29,9 @@ def folder_bytes(path: Path) -> int:
 
 
 def main() -> None:
-    n = int(sys.argv[1]) if len(sys.argv) > 1 else 12
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("n_captures", nargs="?", type=int, default=12, help="captures to time (default 12)")
+    n = parser.parse_args().n_captures
     with initialize_config_dir(CONF_DIR, version_base="1.3"):
         cfg = compose("synth")
     s = _settings(cfg.synth)
