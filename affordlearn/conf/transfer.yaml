@@ -17,6 +17,9 @@ lmca_score: soft         # how every LMCA-R row scores a capture. soft: each syn
                          # exp(-d^2) in the learnt space (d in units of LMCA-R's margin), the classes' weights
                          # averaged over their sizes: a continuous score, so ROC AUC can rank; vote: the k-NN
                          # vote share as predict gives it (balanced as `vote` says). Positive at `threshold`.
+align: none              # moments: before any model sees them, each column of the real captures' features and CNN
+                         # embedding is moved to the synthetic captures' mean and SD (label-free adaptation; the
+                         # domain-shift diagnostic, which picks the shared groups, still sees them as captured)
 baselines: [knn, svm, cnn_svm]   # the baselines scored beside LMCA-R (fitted on each split, CV-chosen PCA)
 shared_groups:           # LMCA-R, shared groups (an extra row): the feature groups synthetic and real captures
   max_shift_auc: 0.8     # share, i.e. whose synthetic-vs-real AUC (domain_shift.csv, no labels) is at most this;

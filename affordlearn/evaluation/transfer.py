@@ -12,6 +12,8 @@ Pure functions over plain arrays; the ``transfer`` stage does the reading and wr
   across objects: every view of an object shares its labels).
 - :func:`domain_shift_frame`: how well a classifier tells the two datasets apart from one
   feature group at a time (0.5 = indistinguishable), with object-grouped folds.
+- :func:`match_moments`: the new captures' columns moved to the training captures' mean and
+  standard deviation (label-free adaptation, ``transfer align=moments``).
 """
 
 from __future__ import annotations
@@ -30,6 +32,30 @@ TRANSFER_METHODS: dict[str, str] = {"lmca": "LMCA-R", "knn": "kNN", "svm": "SVM"
                                     "lmca_invariant": "LMCA-R, shared groups", "lmca_validated": "LMCA-R, real-validated"}
 #: Label-blind baselines, in table order.
 BLIND: dict[str, str] = {"always_positive": "Always positive", "prevalence": "Prevalence coin"}
+
+
+#: How the new captures' features are aligned to the training captures' before any model sees them.
+ALIGNMENTS = ("none", "moments")
+
+
+def match_moments(X_new: np.ndarray, X_reference: np.ndarray) -> np.ndarray:
+    """Each column of X_new shifted and scaled to the mean and standard deviation of X_reference's.
+
+    A label-free adaptation to a new domain (test-time standardisation, as in AdaBN, Li et al. 2016, on
+    the input): a brightness histogram bin that the real camera fills more than the renderer moves back
+    to where the synthetic captures have it. It uses only the new captures' own features, never their
+    labels; it assumes their mix of objects is like the training one, so a class-mix shift is
+    "corrected" too. A column constant over the new captures is set to the reference's mean.
+    """
+    X_new = np.asarray(X_new, dtype=float)
+    X_reference = np.asarray(X_reference, dtype=float)
+    if X_new.ndim != 2 or X_reference.ndim != 2 or X_new.shape[1] != X_reference.shape[1]:
+        raise ValueError(f"expected two matrices with the same columns, got {X_new.shape} and {X_reference.shape}")
+    if len(X_new) == 0:
+        return X_new.copy()
+    spread = X_new.std(axis=0)
+    z = np.divide(X_new - X_new.mean(axis=0), spread, out=np.zeros_like(X_new), where=spread > 0)
+    return z * X_reference.std(axis=0) + X_reference.mean(axis=0)
 
 
 def label_blind_scores(prevalence: float) -> dict[str, float]:

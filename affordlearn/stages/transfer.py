@@ -234,6 +234,8 @@ def check_validation(cfg: DictConfig) -> None:
     unknown = sorted(set(str(b) for b in cfg.baselines) - set(BASELINES))
     if unknown:
         raise AffordlearnError(f"baselines={list(cfg.baselines)}: choose from {', '.join(BASELINES)} (or [])")
+    if cfg.align not in tr.ALIGNMENTS:
+        raise AffordlearnError(f"align={cfg.align}: expected {' or '.join(tr.ALIGNMENTS)}")
     max_auc = cfg.shared_groups.max_shift_auc
     if max_auc is not None and (isinstance(max_auc, bool) or not isinstance(max_auc, (int, float))
                                 or not 0.5 <= float(max_auc) <= 1.0):
@@ -316,6 +318,13 @@ def validated_lmca(cfg: DictConfig, out: artifacts.Staging, X: np.ndarray, X_rea
     return scores
 
 
+def aligned(X_new: np.ndarray | None, X_reference: np.ndarray | None, align: str) -> np.ndarray | None:
+    """The new captures' features as the models see them (``align``: none, or moments: :func:`tr.match_moments`)."""
+    if align == "none" or X_new is None or X_reference is None:
+        return X_new
+    return tr.match_moments(X_new, X_reference)
+
+
 def run(cfg: DictConfig) -> artifacts.Artifact:
     if not cfg.get("captures"):
         raise AffordlearnError("transfer needs captures=<folder of labelled captures>")
@@ -329,6 +338,8 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
     X_real, real_captures, real_columns, real_table = load_features(real)
     if not np.array_equal(real_columns, columns):
         raise AffordlearnError(f"{real.path / 'features.npz'}: columns differ from the model's features {features.key}")
+    align = str(cfg.align)
+    X_real_raw, X_real = X_real, aligned(X_real, X, align)
     objects = real_table["object"].astype(str).to_numpy()
     params = OmegaConf.to_container(cfg.evaluate, resolve=True)
     threshold = float(cfg.threshold)
@@ -336,6 +347,7 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
     validation = OmegaConf.to_container(cfg.validation, resolve=True)
     shared = OmegaConf.to_container(cfg.shared_groups, resolve=True)
     config = {"threshold": threshold, "vote": str(cfg.vote), "lmca_score": str(cfg.lmca_score), "evaluate": params, "baselines": [str(b) for b in cfg.baselines], "domain_shift_folds": n_folds, "seed": int(cfg.seed),
+              **({"align": align} if align != "none" else {}),
               **({"validation": validation} if int(validation["folds"]) else {}),
               **({"shared_groups": shared} if shared["max_shift_auc"] is not None else {})}
     n_neighbors = int(train.config.get("lmca", {}).get("n_neighbors", 3))
@@ -363,6 +375,11 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
             validation_folds(cfg, objects)  # too many folds for the objects: say so before any fitting
 
         E, E_real = load_cnn(features, captures), load_cnn(real, real_captures)
+        E_real = aligned(E_real, E, align)
+        if align != "none":
+            out.note("align", f"{align}: every column of the real captures' features and CNN embedding moved to the "
+                     "synthetic captures' mean and standard deviation (no labels used) before any model sees them; "
+                     "the domain-shift diagnostic (and so the shared groups) is measured on them as captured")
         baselines = tuple(b for b in BASELINES if b in set(str(b) for b in cfg.baselines))
         methods = [m for m in tr.TRANSFER_METHODS if m == "lmca" or m in baselines]
         if "cnn_svm" in baselines and (E is None or E_real is None):
@@ -408,7 +425,9 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
                           "p": int(r[f"{method}_p"])} for job, r in zip(jobs, results)]
         groups = read_groups(features, X.shape[1])
         syn_objects = labels["object"].astype(str).to_numpy()
-        shift = tr.domain_shift_frame(X, X_real, syn_objects, objects,
+        # the shift between the datasets as captured, before any alignment: with every column's mean and
+        # SD matched, a linear classifier cannot tell the groups apart by construction, not by merit
+        shift = tr.domain_shift_frame(X, X_real_raw, syn_objects, objects,
                                       [(g.name, g.start, g.stop) for g in groups], n_folds=n_folds)
         shift.to_csv(out.dir / "domain_shift.csv", index=False, float_format="%.6g")
         if shared["max_shift_auc"] is not None:

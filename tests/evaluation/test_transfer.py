@@ -234,3 +234,24 @@ def test_group_columns_mark_exactly_the_named_groups():
     assert not tr.group_columns(groups, [], 8).any()
     assert not tr.group_columns(groups, ["colour"], 8).any()  # a name no group has marks nothing
     assert tr.group_columns(groups, ["hog", "volume", "fpfh"], 8).all()
+
+
+def test_match_moments_gives_every_column_the_reference_mean_and_sd():
+    from affordlearn.evaluation.transfer import match_moments
+
+    rng = np.random.default_rng(3)
+    reference = rng.normal(size=(200, 4)) * [1.0, 2.0, 0.5, 3.0] + [0.0, 5.0, -1.0, 2.0]
+    new = rng.normal(size=(50, 4)) * [4.0, 0.1, 1.0, 1.0] + [10.0, -3.0, 0.0, 2.0]
+    new[:, 3] = 7.0  # a column the new captures never vary
+    moved = match_moments(new, reference)
+    np.testing.assert_allclose(moved[:, :3].mean(axis=0), reference[:, :3].mean(axis=0), atol=1e-12)
+    np.testing.assert_allclose(moved[:, :3].std(axis=0), reference[:, :3].std(axis=0), rtol=1e-12)
+    np.testing.assert_allclose(moved[:, 3], reference[:, 3].mean())  # constant: the reference's mean
+    # it undoes any per-column gain and offset of the new domain (a brighter camera), and keeps each
+    # column's order (a monotone map), so a model sees the same captures whatever the gain
+    gained = new * [3.0, 0.2, 7.0, 1.0] + [-4.0, 100.0, 0.5, 9.0]
+    np.testing.assert_allclose(match_moments(gained, reference), moved, atol=1e-9)
+    assert (np.argsort(moved[:, 0]) == np.argsort(new[:, 0])).all()
+    assert match_moments(new[:0], reference).shape == (0, 4)
+    with pytest.raises(ValueError, match="same columns"):
+        match_moments(new[:, :3], reference)

@@ -21,8 +21,9 @@ def trained(tmp_path_factory):
     return (outputs, *fakes.make_trained(outputs))
 
 
-def _real_features(outputs: Path, labelled: bool = True) -> artifacts.Artifact:
-    """A second draw of the fake dataset (new objects, new noise) standing for labelled real captures."""
+def _real_features(outputs: Path, labelled: bool = True, tag: str = "x") -> artifacts.Artifact:
+    """A second draw of the fake dataset (new objects, new noise) standing for labelled real captures
+    (``tag``: another artifact of the same draw, which no other test changes)."""
     X, E, captures, labels = fakes.dataset(seed=7)
     keep = np.array([c.endswith("001") or c.endswith("002") for c in captures])
     names = np.array([f"Real{c}" for c in captures[keep]])
@@ -37,7 +38,7 @@ def _real_features(outputs: Path, labelled: bool = True) -> artifacts.Artifact:
         np.savez(out.dir / "cnn.npz", E=E[keep], captures=names)
         table.to_csv(out.dir / "labels.csv", index=False)
 
-    return artifacts.produce({"outputs_root": str(outputs)}, "features", config={"real": labelled, "purpose": "x"},
+    return artifacts.produce({"outputs_root": str(outputs)}, "features", config={"real": labelled, "purpose": tag},
                              build=build)
 
 
@@ -247,6 +248,52 @@ def test_shared_groups_take_cnn_components_fitted_on_the_training_split(trained,
     assert pd.read_csv(with_cnn.path / "transfer.csv").set_index("affordance").loc["average", "lmca_invariant_auc"] > 0.85
 
 
+def test_align_moments_undoes_a_real_cameras_gain_and_offset_before_any_model(trained, tmp_path, monkeypatch):
+    outputs, _, art = trained
+    real = _real_features(outputs, tag="align")
+    with np.load(real.path / "features.npz") as npz:
+        arrays = dict(npz)
+    with np.load(real.path / "cnn.npz") as npz:
+        cnn = dict(npz)
+    gain = np.linspace(0.5, 3.0, arrays["X"].shape[1])
+    cnn_gain = np.linspace(3.0, 0.2, cnn["E"].shape[1])
+
+    def build(out):  # a second real folder: the same captures seen by a camera with another gain and offset per column
+        np.savez(out.dir / "features.npz", **{**arrays, "X": arrays["X"] * gain + 10.0})
+        np.savez(out.dir / "cnn.npz", **{**cnn, "E": cnn["E"] * cnn_gain - 1.0})
+        (out.dir / "labels.csv").write_bytes((real.path / "labels.csv").read_bytes())
+
+    shifted = artifacts.produce({"outputs_root": str(outputs)}, "features", config={"real": "shifted"}, build=build)
+    from affordlearn.stages import extract
+
+    base = [f"inputs.train={art.key}", f"captures={tmp_path}", "n_jobs=1", "evaluate.pca_max_components=3"]
+    runs = {}
+    for name, folder in (("real", real), ("shifted", shifted)):
+        monkeypatch.setattr(extract, "run", lambda cfg, folder=folder: folder)
+        for align in ("none", "moments"):
+            runs[name, align] = transfer.run(fakes.compose("transfer", outputs, [*base, f"align={align}"]))
+    table = {k: pd.read_csv(r.path / "transfer.csv").set_index("affordance") for k, r in runs.items()}
+    methods = ("lmca", "knn", "svm", "cnn_svm")
+    # unaligned, the shifted camera throws the neighbour methods off (the standardised real captures land
+    # far from every training capture) and moves every score; aligned, both folders give the same scores
+    for method in ("lmca", "knn"):
+        assert table["shifted", "none"].loc["average", f"{method}_auc"] < table["real", "none"].loc["average", f"{method}_auc"] - 0.1, method
+    for method in methods:
+        assert not np.allclose(table["shifted", "none"][f"{method}_auc"], table["real", "none"][f"{method}_auc"]), method
+        np.testing.assert_allclose(table["shifted", "moments"][f"{method}_auc"], table["real", "moments"][f"{method}_auc"],
+                                   atol=1e-6, err_msg=method)
+    assert table["real", "moments"].loc["average", "lmca_auc"] > 0.85
+    # the domain-shift diagnostic measures the folders as captured, aligned or not: for the shifted camera
+    # every group shifts, so no group is shared and the shared-groups row is not run
+    shift = {k: pd.read_csv(runs[k].path / "domain_shift.csv").set_index("group")["auc"] for k in runs}
+    assert shift["shifted", "moments"].equals(shift["shifted", "none"]) and shift["shifted", "none"]["all"] > 0.95
+    assert shift["real", "moments"].equals(shift["real", "none"])
+    assert "lmca_invariant_auc" not in table["shifted", "moments"] and "lmca_invariant_auc" in table["real", "moments"]
+    assert runs["real", "moments"].manifest["config"]["align"] == "moments"
+    assert "align" not in runs["real", "none"].manifest["config"]
+    assert runs["real", "moments"].manifest["notes"]["align"].startswith("moments: ")
+
+
 def test_cnn_components_are_fitted_on_the_training_rows_only():
     rng = np.random.default_rng(0)
     X, X_new = rng.normal(size=(10, 3)), rng.normal(size=(4, 3))
@@ -275,7 +322,7 @@ def test_transfer_bad_input(trained, tmp_path, monkeypatch):
     for bad, key in (("vote=majority", "vote="), ("baselines=[lda]", "baselines="),
                      ("shared_groups.max_shift_auc=2", "shared_groups.max_shift_auc"),
                      ("lmca_score=hard", "lmca_score="), ("shared_groups.cnn_components=-1", "cnn_components"),
-                     ("shared_groups.cnn_components=two", "cnn_components")):
+                     ("shared_groups.cnn_components=two", "cnn_components"), ("align=coral", "align=")):
         with pytest.raises(AffordlearnError, match=key):
             transfer.run(fakes.compose("transfer", outputs, [f"inputs.train={art.key}", f"captures={tmp_path}", bad]))
     unlabelled = _real_features(outputs, labelled=False)
