@@ -141,6 +141,7 @@ RULES: dict[str, Callable[[Any], None]] = {
     "threshold": number(0.0, 1.0),
     "features.crop_background": one_of("keep", "neutral"),
     "features.crop_shape": one_of("square", "box"),
+    "synth.plan.min_per_type": integer(1),
     "shards": integer(1),
     "shard": integer(0, also=(None,)),
 }

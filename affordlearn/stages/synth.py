@@ -187,6 +187,13 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
     if not 2 * n_objects <= n_captures <= 3 * n_objects:
         raise AffordlearnError(
             f"synth config: n_captures={n_captures} must be 2-3 views per object (n_objects={n_objects})")
+    min_per_type, pool_per_type = s["plan"]["min_per_type"], s["plan"]["pool_per_type"]
+    if not 1 <= min_per_type <= pool_per_type:
+        raise AffordlearnError(f"synth config: plan.min_per_type={min_per_type} must be 1 to "
+                               f"plan.pool_per_type={pool_per_type}")
+    if min_per_type > 1 and n_objects < min_per_type * len(CATALOGUE):
+        raise AffordlearnError(f"synth config: plan.min_per_type={min_per_type} needs n_objects >= "
+                               f"{min_per_type * len(CATALOGUE)} ({len(CATALOGUE)} object types), got {n_objects}")
     _check_colour_camera(s["view"], s["colour"])
     if s["rgb_format"] not in ("jpg", "png"):
         raise AffordlearnError(f"synth config: rgb_format must be jpg or png, not {s['rgb_format']!r}")
@@ -194,7 +201,8 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
 
     def build(out: artifacts.Staging) -> None:
         plan = plan_dataset(n_objects, n_captures, seed, pool_per_type=int(scfg.plan.pool_per_type),
-                            iterations=int(scfg.plan.iterations))
+                            iterations=int(scfg.plan.iterations),
+                            min_per_type=int(scfg.plan.min_per_type))
         root = out.dir
         captures = root / "captures"
         captures.mkdir()

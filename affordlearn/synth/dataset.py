@@ -50,7 +50,8 @@ def _cost(counts: np.ndarray, targets: np.ndarray, tol: np.ndarray) -> float:
 
 
 def plan_dataset(n_objects: int, n_captures: int, seed: int, *, targets: dict | None = None,
-                 pool_per_type: int = 16, iterations: int = 20000, types: list | None = None) -> DatasetPlan:
+                 pool_per_type: int = 16, iterations: int = 20000, types: list | None = None,
+                 min_per_type: int = 1) -> DatasetPlan:
     """Choose objects and views so per-affordance capture counts approach the targets.
 
     Parameters
@@ -61,10 +62,19 @@ def plan_dataset(n_objects: int, n_captures: int, seed: int, *, targets: dict | 
         Seeds the candidate pool and the search: same arguments, same plan.
     targets : dict affordance -> count, optional
         Positive counts for a 266-capture dataset (default: the paper's Table 1), scaled.
+    min_per_type : int
+        Every object type keeps at least this many instances (at most ``pool_per_type``), so the
+        count matching cannot leave a type with one object. With fewer than ``len(types)`` objects and
+        ``min_per_type=1``, types may be missing (a small test set); more needs enough objects.
     """
     if not 2 * n_objects <= n_captures <= 3 * n_objects:
         raise ValueError(f"n_captures={n_captures} needs 2-3 views per object for n_objects={n_objects}")
     types = list(CATALOGUE) if types is None else list(types)
+    if not 1 <= min_per_type <= pool_per_type:
+        raise ValueError(f"min_per_type={min_per_type}: expected 1 to pool_per_type={pool_per_type}")
+    if min_per_type > 1 and n_objects < min_per_type * len(types):
+        raise ValueError(f"min_per_type={min_per_type} needs n_objects >= {min_per_type * len(types)} "
+                         f"({len(types)} types), got {n_objects}")
     rng = np.random.default_rng(np.random.SeedSequence([seed, 11]))
     pool: list[Instance] = [sample_instance(t, rng) for t in types for _ in range(pool_per_type)]
     pool_type = np.repeat(np.arange(len(types)), pool_per_type)
@@ -77,8 +87,8 @@ def plan_dataset(n_objects: int, n_captures: int, seed: int, *, targets: dict | 
     keep_types = n_objects >= len(types)
 
     if keep_types:
-        chosen = [k * pool_per_type for k in range(len(types))]
-        rest = rng.choice(len(pool), size=n_objects - len(types), replace=False, p=weight)
+        chosen = [k * pool_per_type + m for k in range(len(types)) for m in range(min_per_type)]
+        rest = rng.choice(len(pool), size=n_objects - len(chosen), replace=False, p=weight)
         chosen += [int(j) for j in rest if j not in chosen]
         while len(chosen) < n_objects:
             j = int(rng.choice(len(pool), p=weight))
@@ -100,7 +110,7 @@ def plan_dataset(n_objects: int, n_captures: int, seed: int, *, targets: dict | 
         if rng.random() < 0.7:
             i = int(rng.integers(n_objects))
             j = int(rng.choice(len(pool), p=weight))
-            if in_use[j] or (keep_types and per_type[pool_type[chosen[i]]] == 1 and pool_type[j] != pool_type[chosen[i]]):
+            if in_use[j] or (keep_types and per_type[pool_type[chosen[i]]] == min_per_type and pool_type[j] != pool_type[chosen[i]]):
                 continue
             new = counts + views[i] * (L[j] - L[chosen[i]])
             new_cost = _cost(new, target, tol)

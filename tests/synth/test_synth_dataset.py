@@ -105,3 +105,21 @@ def test_counts_are_views_times_labels():
 def test_impossible_view_counts_are_refused(n_objects, n_captures):
     with pytest.raises(ValueError, match="views per object"):
         plan_dataset(n_objects, n_captures, 0)
+
+
+def test_min_per_type_keeps_that_many_objects_of_every_type():
+    n_types = len(CATALOGUE)
+    plan = plan_dataset(3 * n_types + 10, 2 * (3 * n_types + 10), 5, iterations=3000, min_per_type=3)
+    per_type = {t: sum(i.type == t for i in plan.instances) for t in CATALOGUE}
+    assert all(v >= 3 for v in per_type.values()), per_type
+    # the default (1) is the plan as before: every type at least once
+    one = plan_dataset(n_types + 5, 2 * (n_types + 5), 5, iterations=3000)
+    assert one == plan_dataset(n_types + 5, 2 * (n_types + 5), 5, iterations=3000, min_per_type=1)
+    assert {i.type for i in one.instances} == set(CATALOGUE)
+
+
+@pytest.mark.parametrize("n_objects,min_per_type,match", [(60, 2, f"needs n_objects >= {2 * len(CATALOGUE)}"),
+                                                          (200, 0, "expected 1 to"), (200, 17, "expected 1 to")])
+def test_min_per_type_out_of_range_is_refused(n_objects, min_per_type, match):
+    with pytest.raises(ValueError, match=match):
+        plan_dataset(n_objects, 2 * n_objects, 0, min_per_type=min_per_type)

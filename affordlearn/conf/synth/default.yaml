@@ -8,6 +8,7 @@ jpeg_quality: 92
 plan:                        # choosing objects so label counts match the targets (seeded)
   pool_per_type: 16          # candidate instances drawn per object type
   iterations: 20000          # local-search steps
+  min_per_type: 1            # every object type keeps at least this many objects (needs n_objects >= it x the 42 types)
 intrinsics:                  # Kinect v1 (colour and depth share them; depth is shifted, see view)
   width: 640
   height: 480
