@@ -89,7 +89,9 @@ def test_same_config_gives_byte_identical_files_serial_or_parallel(small_synth, 
                                        ("synth.n_objects=0", "at least 1"),
                                        ("synth.view.exposure=[1.2,0.9]", "view.exposure"),
                                        ("synth.view.white_balance=1.5", "view.white_balance"),
-                                       ("synth.view.mean_grey=[100,300]", "view.mean_grey")])
+                                       ("synth.view.mean_grey=[100,300]", "view.mean_grey"),
+                                       ("synth.plan.min_per_type=2", "plan.min_per_type=2 needs n_objects >= 84"),
+                                       ("synth.plan.min_per_type=17", "plan.min_per_type=17 must be 1 to")])
 def test_bad_config_is_a_one_line_error(tmp_path, bad, match):
     from affordlearn.stages import synth
 
