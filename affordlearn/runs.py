@@ -196,7 +196,27 @@ def transfer_section(transfer: artifacts.Artifact) -> str:
             f"affordances with a positive and a negative real object. Cells: F1 / ROC AUC (accuracy %) "
             "[F1 \u00b1 corrected SE over the 25 split models]; an arrow marks a significant difference to LMCA-R "
             "(paired over splits; on the average, Wilcoxon over affordances).\n\n"
-            + transfer.file("transfer.md").read_text())
+            + transfer.file("transfer.md").read_text() + leave_one_object_out_sentence(transfer))
+
+
+def leave_one_object_out_sentence(transfer: artifacts.Artifact) -> str:
+    """How far each method's mean AUC moves with one real object left out (empty for older artifacts)."""
+    import csv
+
+    from affordlearn.evaluation.transfer import TRANSFER_METHODS
+
+    path = transfer.path / "leave_one_object_out.csv"
+    if not path.exists():
+        return ""
+    with open(path, newline="") as f:
+        single = [row for row in csv.DictReader(f) if row["left_out"] != "none"]
+    ranges = []
+    for method, name in TRANSFER_METHODS.items():
+        values = [float(row[f"{method}_auc"]) for row in single if row.get(f"{method}_auc") not in (None, "", "nan")]
+        if values:
+            ranges.append(f"{name} {min(values):.3f}-{max(values):.3f}")
+    return (f"\nWith each of the {len(single)} real objects left out in turn, the mean AUC ranges over: "
+            + "; ".join(ranges) + " (`leave_one_object_out.md` in the artifact; the report has the table).\n")
 
 
 def rewrite_readme(readme: str | Path, outputs_root: str | Path, lock: Mapping,

@@ -10,6 +10,8 @@ Pure functions over plain arrays; the ``transfer`` stage does the reading and wr
 - :func:`label_blind_scores`: those baselines' expected scores from the prevalence alone.
 - :func:`per_object_frame`: how each method does on each real object (generality is judged
   across objects: every view of an object shares its labels).
+- :func:`leave_one_object_out_frame`: each method's mean AUC with one real object left out, so a
+  table of few objects says how much any one of them decides its mean.
 - :func:`domain_shift_frame`: how well a classifier tells the two datasets apart from one
   feature group at a time (0.5 = indistinguishable), with object-grouped folds.
 - :func:`match_moments`: the new captures' columns moved to the training captures' mean and
@@ -308,6 +310,69 @@ def per_object_frame(
             average[column] = float(table[column].mean(skipna=False))
         table = pd.concat([table, pd.DataFrame([average])], ignore_index=True)
     return table
+
+
+def leave_one_object_out_frame(
+    labels: Mapping[str, np.ndarray],
+    objects: np.ndarray,
+    scores: Mapping[str, Mapping[str, np.ndarray]],
+) -> pd.DataFrame:
+    """Each method's mean ROC AUC over the affordances, with every real object left out in turn.
+
+    With ten real objects, one of them can move a mean AUC by as much as a method change does.
+    Leaving each object's captures out and recomputing the mean shows how much the conclusion
+    rests on any one object. An affordance is scored on what remains only if a positive and a
+    negative object remain (:func:`scored_affordances`); leaving out its only positive object
+    drops it from that row's mean, which ``affordances`` counts.
+
+    Parameters
+    ----------
+    labels : affordance -> (n,) bool, the real captures' labels (scored affordances only)
+    objects : (n,) object of every capture
+    scores : method -> affordance -> (n,) continuous score
+
+    Returns
+    -------
+    DataFrame with ``left_out`` (``"none"`` first: every capture, the transfer table's mean AUC;
+    then each object, sorted), ``affordances`` (how many are scored without it) and ``<m>_auc``
+    per method (NaN where a method lacks a scored affordance).
+    """
+    objects = np.asarray(objects).astype(str)
+    rows = []
+    for left_out in ["none", *sorted(np.unique(objects))]:
+        keep = objects != left_out
+        kept_labels = {a: np.asarray(y, dtype=bool)[keep] for a, y in labels.items()}
+        scored = scored_affordances(kept_labels, objects[keep])
+        row: dict[str, object] = {"left_out": left_out, "affordances": len(scored)}
+        for method, by_affordance in scores.items():
+            if not scored or any(a not in by_affordance for a in scored):
+                row[f"{method}_auc"] = np.nan
+                continue
+            row[f"{method}_auc"] = float(np.mean([roc_auc(kept_labels[a], np.asarray(by_affordance[a], float)[keep])
+                                                  for a in scored]))
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def leave_one_object_out_cells(table: pd.DataFrame, methods: Sequence[str]) -> tuple[list[str], list[list[Cell]]]:
+    """Header and cells: mean AUC per left-out object (affordances scored), then each method's range."""
+    header = ["Left out (affordances scored)"] + [TRANSFER_METHODS[m] for m in methods]
+    body = []
+    for _, row in table.iterrows():
+        name = "**None** (the table)" if row["left_out"] == "none" else str(row["left_out"])
+        cells = [Cell(f"{name} ({int(row['affordances'])})")]
+        for m in methods:
+            value = row[f"{m}_auc"]
+            cells.append(Cell("n/a") if not np.isfinite(value) else Cell(f"{value:.3f}"))
+        body.append(cells)
+    single = table[table["left_out"] != "none"]
+    cells = [Cell("**Range, one object left out**")]
+    for m in methods:
+        values = single[f"{m}_auc"].to_numpy(float)
+        values = values[np.isfinite(values)]
+        cells.append(Cell(f"{values.min():.3f}-{values.max():.3f}") if values.size else Cell("n/a"))
+    body.append(cells)
+    return header, body
 
 
 def per_object_cells(table: pd.DataFrame, methods: Sequence[str]) -> tuple[list[str], list[list[Cell]]]:

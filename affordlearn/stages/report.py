@@ -299,6 +299,13 @@ def _transfer(transfer: artifacts.Artifact | None, figures: _Figures) -> list[do
         "Every view of an object shares its labels, so generality is judged per object: F1 (accuracy %) over each "
         "real object's (capture, affordance) answers."))
     blocks.append(doc.table(transfer.file("per_object.md").read_text(), "Per real object"))
+    if (transfer.path / "leave_one_object_out.md").exists():
+        blocks.append(doc.paragraph(
+            "With so few real objects, one of them can move a mean as much as a method change does. Each method's "
+            "mean ROC AUC over the affordances, with one real object's captures left out in turn (an affordance "
+            "whose only positive or negative object is left out drops from that row's mean):"))
+        blocks.append(doc.table(transfer.file("leave_one_object_out.md").read_text(),
+                                "Mean AUC with one real object left out"))
     blocks.append(doc.heading("Which feature groups carry the gap", 3))
     blocks.append(doc.paragraph(
         "ROC AUC of an L2 logistic regression telling synthetic from real captures from one feature group at a "

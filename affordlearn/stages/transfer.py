@@ -18,7 +18,8 @@ scores every method on every affordance that has a positive and a negative real 
 Writes ``transfer.{csv,md,tex}`` (per affordance and average: F1, accuracy, ROC AUC of the score
 averaged over the splits; the split models' own scores as mean and standard error over the splits,
 and LMCA-R tested against each baseline on them), ``transfer_splits.csv`` (those per split),
-``per_object.{csv,md}``, ``scores.csv`` (capture, affordance, method, score, predicted, y_true),
+``per_object.{csv,md}``, ``leave_one_object_out.{csv,md}`` (each method's mean AUC with one real
+object left out in turn), ``scores.csv`` (capture, affordance, method, score, predicted, y_true),
 ``domain_shift.csv`` (how well each feature group alone tells synthetic from real) and
 ``figures/transfer.png``, ``figures/domain_shift.png``.
 """
@@ -464,6 +465,14 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
         per_object.to_csv(out.dir / "per_object.csv", index=False, float_format="%.6g")
         header, body = tr.per_object_cells(per_object, methods)
         (out.dir / "per_object.md").write_text(render_markdown(header, body))
+
+        robustness = tr.leave_one_object_out_frame(y_real, objects, {m: scores[m] for m in methods})
+        robustness.to_csv(out.dir / "leave_one_object_out.csv", index=False, float_format="%.6g")
+        header, body = tr.leave_one_object_out_cells(robustness, methods)
+        (out.dir / "leave_one_object_out.md").write_text(render_markdown(header, body))
+        single = robustness[robustness["left_out"] != "none"]
+        out.note("leave_one_object_out", {m: [round(float(single[f"{m}_auc"].min()), 4),
+                                              round(float(single[f"{m}_auc"].max()), 4)] for m in methods})
 
         long = [{"capture": c, "object": o, "affordance": a, "method": m, "score": float(scores[m][a][i]),
                  "predicted": int(predicted[m][a][i]), "y_true": int(y_real[a][i])}

@@ -155,6 +155,33 @@ def test_per_object_frame_known_answers():
     assert table.loc["average", "m_accuracy"] == pytest.approx((1 + 0.5 + 1) / 3)
 
 
+def test_leave_one_object_out_known_answers():
+    objects, labels, scores = _toy()
+    scores = {"m": scores["m"], "partial": {"A": scores["m"]["A"]}}  # a method lacking an affordance
+    table = tr.leave_one_object_out_frame(labels, objects, scores).set_index("left_out")
+    assert list(table.index) == ["none", "a", "b", "c"]
+    # none: A 7/8 and B 7/8 (as the transfer table says)
+    assert table.loc["none", "m_auc"] == pytest.approx(7 / 8) and table.loc["none", "affordances"] == 2
+    # a out: A loses its only positive object and drops; B: positives b (1, 0) vs c (0, 0) -> 3/4
+    assert table.loc["a", "affordances"] == 1 and table.loc["a", "m_auc"] == pytest.approx(3 / 4)
+    # b out: A a (0.9, 0.6) vs c (0, 0.2) -> 1; B a (1, 1) vs c (0, 0) -> 1
+    assert table.loc["b", "m_auc"] == pytest.approx(1.0) and table.loc["b", "affordances"] == 2
+    # c out: B has no negative left; A a (0.9, 0.6) vs b (0.7, 0.1) -> 3/4
+    assert table.loc["c", "affordances"] == 1 and table.loc["c", "m_auc"] == pytest.approx(3 / 4)
+    # a method without a scored affordance is n/a there, scored where it has them all
+    assert np.isnan(table.loc["none", "partial_auc"]) and table.loc["c", "partial_auc"] == pytest.approx(3 / 4)
+
+
+def test_leave_one_object_out_cells_give_each_methods_range():
+    objects, labels, scores = _toy()
+    table = tr.leave_one_object_out_frame(labels, objects, {"lmca": scores["m"]})
+    header, body = tr.leave_one_object_out_cells(table, ["lmca"])
+    assert header == ["Left out (affordances scored)", "LMCA-R"]
+    assert [row[0].text for row in body] == ["**None** (the table) (2)", "a (1)", "b (2)", "c (1)",
+                                             "**Range, one object left out**"]
+    assert body[0][1].text == "0.875" and body[-1][1].text == "0.750-1.000"
+
+
 def test_scored_affordances_need_both_classes_of_object():
     objects = np.array(["a", "b"])
     labels = {"all": np.array([1, 1], bool), "none": np.array([0, 0], bool), "one": np.array([1, 0], bool)}

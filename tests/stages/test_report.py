@@ -79,6 +79,9 @@ def test_synthetic_to_real_section(pipeline, artifact, tmp_path):
     def build(out):
         (out.dir / "transfer.md").write_text("| Affordance | LMCA-R |\n|:--|--:|\n| Tool (5, 5) | 0.91 / 0.97 (90) |\n")
         (out.dir / "per_object.md").write_text("| Object | LMCA-R |\n|:--|--:|\n| Saw (14, 5) | 0.80 (88) |\n")
+        (out.dir / "leave_one_object_out.md").write_text("| Left out | LMCA-R |\n|:--|--:|\n| Saw (2) | 0.812 |\n")
+        (out.dir / "leave_one_object_out.csv").write_text("left_out,affordances,lmca_auc\nnone,2,0.8\n"
+                                                          "Saw,2,0.812\nMug,1,0.75\n")
         for name in ("transfer", "domain_shift"):
             save_figure(domain_shift_bars(["hog", "volume"], [0.9, 0.6]), out.dir / "figures" / name, ("png",))
         out.count(captures=10, objects=2, affordances=1)
@@ -89,6 +92,7 @@ def test_synthetic_to_real_section(pipeline, artifact, tmp_path):
     with_transfer = report.run(fakes.compose("report", pipeline["outputs"], [f"inputs.transfer={transfer.key}"]))
     md = with_transfer.file("report.md").read_text()
     assert "| Tool (5, 5) | 0.91 / 0.97 (90) |" in md and "| Saw (14, 5) | 0.80 (88) |" in md
+    assert "| Saw (2) | 0.812 |" in md and "one real object's captures left out" in md
     assert "10 real captures of 2 objects" in md
     assert len(re.findall(r"!\[[^\]]*\]\(([^)]+)\)", md)) == 2 + len(re.findall(r"!\[[^\]]*\]\(([^)]+)\)",
                                                                          artifact.file("report.md").read_text()))
@@ -98,7 +102,11 @@ def test_synthetic_to_real_section(pipeline, artifact, tmp_path):
 
     sections = runs.generated_sections(pipeline["outputs"], {"report": with_transfer.key, "lock": "x", "dataset": "d"},
                                        tmp_path, {}, wanted=())
-    assert sections["transfer"].endswith(transfer.file("transfer.md").read_text())
+    assert transfer.file("transfer.md").read_text() in sections["transfer"]
+    # then how far one object moves the mean: the range over the objects left out, not the "none" row
+    assert sections["transfer"].endswith("With each of the 2 real objects left out in turn, the mean AUC ranges "
+                                         "over: LMCA-R 0.750-0.812 (`leave_one_object_out.md` in the artifact; "
+                                         "the report has the table).\n")
     assert "10 real captures of 2 objects" in sections["transfer"] and transfer.key in sections["transfer"]
 
 

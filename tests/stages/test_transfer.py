@@ -87,6 +87,16 @@ def test_transfer_scores_every_method_on_the_real_captures(trained, tmp_path, mo
     assert table.loc["stirring", "knn_vs_lmca_p"] >= 0 and "\u00b1" in (result.path / "transfer.md").read_text()
     per_object = pd.read_csv(result.path / "per_object.csv")
     assert len(per_object) == 24 + 1 and (per_object["captures"].dropna() == 2).all()
+    # one real object left out in turn: the first row is the table's own mean AUC, one row per object
+    robust = pd.read_csv(result.path / "leave_one_object_out.csv").set_index("left_out")
+    assert list(robust.index) == ["none", *sorted(per_object["object"].iloc[:-1])]
+    for method in ("lmca", "knn", "svm", "cnn_svm", "lmca_invariant"):
+        assert robust.loc["none", f"{method}_auc"] == pytest.approx(table.loc["average", f"{method}_auc"], abs=1e-5)
+        assert robust[f"{method}_auc"].between(0, 1).all()
+    assert (robust["affordances"] == 2).all()
+    low, high = result.manifest["notes"]["leave_one_object_out"]["lmca"]
+    assert low == pytest.approx(robust["lmca_auc"].iloc[1:].min(), abs=1e-4) and low <= high
+    assert "Range, one object left out" in (result.path / "leave_one_object_out.md").read_text()
     shift = pd.read_csv(result.path / "domain_shift.csv")
     assert list(shift["group"]) == ["volume", "shape_primitive", "hog", "all"]
     assert shift["auc"].between(0, 1).all()
@@ -95,7 +105,7 @@ def test_transfer_scores_every_method_on_the_real_captures(trained, tmp_path, mo
     assert "LMCA-R" in (result.path / "transfer.md").read_text()
     # the same inputs give the same bytes
     first = {name: (result.path / name).read_bytes() for name in ("scores.csv", "transfer.csv", "transfer_splits.csv",
-                                                                  "domain_shift.csv")}
+                                                                  "domain_shift.csv", "leave_one_object_out.csv")}
     again = transfer.run(fakes.compose("transfer", outputs, [*overrides, "force=true"]))
     assert again.key == result.key
     assert {name: (again.path / name).read_bytes() for name in first} == first
