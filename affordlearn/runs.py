@@ -201,15 +201,21 @@ def transfer_section(transfer: artifacts.Artifact) -> str:
 
 def leave_one_object_out_sentence(transfer: artifacts.Artifact) -> str:
     """How far each method's mean AUC moves with one real object left out (empty for older artifacts)."""
+    import csv
+
     from affordlearn.evaluation.transfer import TRANSFER_METHODS
 
-    notes = transfer.manifest.get("notes", {})
-    if "leave_one_object_out" not in notes:
+    path = transfer.path / "leave_one_object_out.csv"
+    if not path.exists():
         return ""
-    ranges = [f"{TRANSFER_METHODS[m]} {r[0]:.3f}-{r[1]:.3f}" for m, r in notes["leave_one_object_out"].items()
-              if r is not None and m in TRANSFER_METHODS]
-    objects = transfer.manifest.get("counts", {}).get("objects", "?")
-    return (f"\nWith each of the {objects} real objects left out in turn, the mean AUC ranges over: "
+    with open(path, newline="") as f:
+        single = [row for row in csv.DictReader(f) if row["left_out"] != "none"]
+    ranges = []
+    for method, name in TRANSFER_METHODS.items():
+        values = [float(row[f"{method}_auc"]) for row in single if row.get(f"{method}_auc") not in (None, "", "nan")]
+        if values:
+            ranges.append(f"{name} {min(values):.3f}-{max(values):.3f}")
+    return (f"\nWith each of the {len(single)} real objects left out in turn, the mean AUC ranges over: "
             + "; ".join(ranges) + " (`leave_one_object_out.md` in the artifact; the report has the table).\n")
 
 

@@ -80,7 +80,8 @@ def test_synthetic_to_real_section(pipeline, artifact, tmp_path):
         (out.dir / "transfer.md").write_text("| Affordance | LMCA-R |\n|:--|--:|\n| Tool (5, 5) | 0.91 / 0.97 (90) |\n")
         (out.dir / "per_object.md").write_text("| Object | LMCA-R |\n|:--|--:|\n| Saw (14, 5) | 0.80 (88) |\n")
         (out.dir / "leave_one_object_out.md").write_text("| Left out | LMCA-R |\n|:--|--:|\n| Saw (2) | 0.812 |\n")
-        out.note("leave_one_object_out", {"lmca": [0.75, 0.812]})
+        (out.dir / "leave_one_object_out.csv").write_text("left_out,affordances,lmca_auc\nnone,2,0.8\n"
+                                                          "Saw,2,0.812\nMug,1,0.75\n")
         for name in ("transfer", "domain_shift"):
             save_figure(domain_shift_bars(["hog", "volume"], [0.9, 0.6]), out.dir / "figures" / name, ("png",))
         out.count(captures=10, objects=2, affordances=1)
