@@ -200,23 +200,25 @@ def transfer_section(transfer: artifacts.Artifact) -> str:
 
 
 def leave_one_object_out_sentence(transfer: artifacts.Artifact) -> str:
-    """How far each method's mean AUC moves with one real object left out (empty for older artifacts)."""
-    import csv
+    """How far each method's mean AUC moves with one real object left out (empty for older artifacts).
 
-    from affordlearn.evaluation.transfer import TRANSFER_METHODS
+    From the artifact's CSV at full precision, through the helper that writes the table's range
+    row, so the README and the table round the same numbers once.
+    """
+    import pandas as pd
+
+    from affordlearn.evaluation.transfer import TRANSFER_METHODS, leave_one_object_out_ranges
 
     path = transfer.path / "leave_one_object_out.csv"
     if not path.exists():
         return ""
-    with open(path, newline="") as f:
-        single = [row for row in csv.DictReader(f) if row["left_out"] != "none"]
-    ranges = []
-    for method, name in TRANSFER_METHODS.items():
-        values = [float(row[f"{method}_auc"]) for row in single if row.get(f"{method}_auc") not in (None, "", "nan")]
-        if values:
-            ranges.append(f"{name} {min(values):.3f}-{max(values):.3f}")
-    return (f"\nWith each of the {len(single)} real objects left out in turn, the mean AUC ranges over: "
-            + "; ".join(ranges) + " (`leave_one_object_out.md` in the artifact; the report has the table).\n")
+    table = pd.read_csv(path, keep_default_na=False, na_values=["nan"])
+    methods = [m for m in TRANSFER_METHODS if f"{m}_auc" in table.columns]
+    ranges = leave_one_object_out_ranges(table, methods)
+    described = [f"{TRANSFER_METHODS[m]} {r[0]:.3f}-{r[1]:.3f}" for m, r in ranges.items() if r is not None]
+    objects = int((table["left_out"] != "none").sum())
+    return (f"\nWith each of the {objects} real objects left out in turn, the mean AUC ranges over: "
+            + "; ".join(described) + " (`leave_one_object_out.md` in the artifact; the report has the table).\n")
 
 
 def rewrite_readme(readme: str | Path, outputs_root: str | Path, lock: Mapping,

@@ -365,14 +365,21 @@ def leave_one_object_out_cells(table: pd.DataFrame, methods: Sequence[str]) -> t
             value = row[f"{m}_auc"]
             cells.append(Cell("n/a") if not np.isfinite(value) else Cell(f"{value:.3f}"))
         body.append(cells)
+    ranges = leave_one_object_out_ranges(table, methods)
+    body.append([Cell("**Range, one object left out**")]
+                + [Cell("n/a") if ranges[m] is None else Cell(f"{ranges[m][0]:.3f}-{ranges[m][1]:.3f}") for m in methods])
+    return header, body
+
+
+def leave_one_object_out_ranges(table: pd.DataFrame, methods: Sequence[str]) -> dict[str, tuple[float, float] | None]:
+    """Per method, the lowest and highest mean AUC with one object left out (None: no finite value)."""
     single = table[table["left_out"] != "none"]
-    cells = [Cell("**Range, one object left out**")]
+    ranges: dict[str, tuple[float, float] | None] = {}
     for m in methods:
         values = single[f"{m}_auc"].to_numpy(float)
         values = values[np.isfinite(values)]
-        cells.append(Cell(f"{values.min():.3f}-{values.max():.3f}") if values.size else Cell("n/a"))
-    body.append(cells)
-    return header, body
+        ranges[m] = (float(values.min()), float(values.max())) if values.size else None
+    return ranges
 
 
 def per_object_cells(table: pd.DataFrame, methods: Sequence[str]) -> tuple[list[str], list[list[Cell]]]:

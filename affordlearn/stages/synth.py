@@ -200,9 +200,8 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
     seed = int(cfg.seed)
 
     def build(out: artifacts.Staging) -> None:
-        plan = plan_dataset(n_objects, n_captures, seed, pool_per_type=int(scfg.plan.pool_per_type),
-                            iterations=int(scfg.plan.iterations),
-                            min_per_type=int(scfg.plan.min_per_type))
+        plan = plan_dataset(n_objects, n_captures, seed, pool_per_type=int(pool_per_type),
+                            iterations=int(scfg.plan.iterations), min_per_type=int(min_per_type))
         root = out.dir
         captures = root / "captures"
         captures.mkdir()

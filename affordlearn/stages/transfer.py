@@ -470,9 +470,8 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
         robustness.to_csv(out.dir / "leave_one_object_out.csv", index=False, float_format="%.6g")
         header, body = tr.leave_one_object_out_cells(robustness, methods)
         (out.dir / "leave_one_object_out.md").write_text(render_markdown(header, body))
-        single = robustness[robustness["left_out"] != "none"]
-        out.note("leave_one_object_out", {m: [round(float(single[f"{m}_auc"].min()), 4),
-                                              round(float(single[f"{m}_auc"].max()), 4)] for m in methods})
+        out.note("leave_one_object_out", {m: None if r is None else [round(r[0], 4), round(r[1], 4)]
+                                          for m, r in tr.leave_one_object_out_ranges(robustness, methods).items()})
 
         long = [{"capture": c, "object": o, "affordance": a, "method": m, "score": float(scores[m][a][i]),
                  "predicted": int(predicted[m][a][i]), "y_true": int(y_real[a][i])}

@@ -208,6 +208,17 @@ def flat_bar(length, width, thickness, x0=0.0, z=0.0, corner=0.004) -> M.Mesh:
     return M.transform(M.extrude(outline, thickness), None, (x0 + length / 2, 0, z))
 
 
+def holed_bar(length, width, thickness, hole, x0=0.0, z=0.0, corner=0.004) -> M.Mesh:
+    """A flat rounded bar along x with a hole (``hole``: its length and width) through its middle.
+
+    The end of a flat handle that hangs on a hook: a putty knife's, a turner's, a brush's, a
+    ladle's slot. Real ones have the hole through the grip, not a ring beyond it.
+    """
+    outline = M.rounded_rect(length, width, corner, steps=6)
+    plate = M.extrude_with_hole(outline, (0.0, 0.0), (hole[0] / 2, hole[1] / 2), thickness)
+    return M.transform(plate, None, (x0 + length / 2, 0, z))
+
+
 def hang_loop(x, z, radius=0.012, thickness=0.0025) -> M.Mesh:
     """A flat ring at a handle's end: the hole or loop a utensil hangs from."""
     return M.transform(M.torus_arc(radius, thickness, steps=24, segments=8), M.rotation("x", np.pi / 2), (x, 0, z))
@@ -557,7 +568,9 @@ def _ladle(i: Instance):
     path = np.column_stack([R * 0.95 + L * a, np.zeros_like(a), R * 0.8 + 0.05 * np.sin(a * np.pi / 2) - 0.02 * a])
     handle = M.sweep(path, 0.005, 8)
     parts = [_part(bowl, i, name="bowl"), _part(handle, i, name="handle")]
-    parts.append(_part(hang_loop(path[-1, 0] + 0.012, path[-1, 2], 0.01, 0.003), i, name="loop"))
+    # Real ladles hang by a slot through a flat end of the handle.
+    parts.append(_part(holed_bar(0.06, 0.018, 0.006, (0.038, 0.007), path[-1, 0] - 0.006, path[-1, 2], 0.007),
+                       i, name="loop"))
     return parts
 
 
@@ -566,10 +579,12 @@ def _spatula(i: Instance):
     L = p["handle"]
     head = flat_bar(p["head_len"], p["head_w"], 0.003, L - 0.01, 0.0015, corner=0.01)
     neck = M.transform(flat_bar(0.05, 0.014, 0.004), M.rotation("y", 0.2), (L - 0.05, 0, 0.013))
-    handle = flat_bar(L - 0.04, 0.024, 0.016, 0, 0.022)
+    end = 0.035 if i.flags.get("hole") else 0.0  # the grip's end with the hole through it
+    start = max(end - 0.005, 0.0)  # the solid grip overlaps it a little, so no seam shows
+    handle = flat_bar(L - 0.04 - start, 0.024, 0.016, start, 0.022)
     parts = [_part(head, i, name="head"), _part(neck, i, name="neck"), _part(handle, i, "second", name="handle")]
-    if i.flags.get("hole"):
-        parts.append(_part(hang_loop(-0.012, 0.022, 0.011, 0.004), i, "second", name="loop"))
+    if end:
+        parts.append(_part(holed_bar(end, 0.024, 0.016, (0.02, 0.008), 0, 0.022), i, "second", name="loop"))
     return parts
 
 
@@ -579,10 +594,12 @@ def _scraper(i: Instance):
     W = p["blade_w"]
     blade = M.transform(M.extrude(np.array([[0, -0.012], [p["blade_len"], -W / 2], [p["blade_len"], W / 2], [0, 0.012]]),
                                   0.0015), None, (L, 0, 0.0015))
-    handle = flat_bar(L, 0.028, 0.02, 0, 0.012, corner=0.008)
+    end = 0.035 if i.flags.get("hole") else 0.0  # the grip's end with the hole through it
+    start = max(end - 0.005, 0.0)  # the solid grip overlaps it a little, so no seam shows
+    handle = flat_bar(L - start, 0.028, 0.02, start, 0.012, corner=0.008)
     parts = [_part(blade, i, "metal", colour=(0.7, 0.7, 0.72), name="blade"), _part(handle, i, "second", name="handle")]
-    if i.flags.get("hole"):
-        parts.append(_part(hang_loop(-0.012, 0.012, 0.011, 0.004), i, "second", name="loop"))
+    if end:
+        parts.append(_part(holed_bar(end, 0.028, 0.02, (0.011, 0.011), 0, 0.012, 0.008), i, "second", name="loop"))
     return parts
 
 
@@ -658,13 +675,15 @@ def _screwdriver(i: Instance):
 def _brush(i: Instance):
     p = i.params
     L = p["handle"]
-    handle = flat_bar(L, 0.02, 0.012, 0, 0.03, corner=0.008)
+    end = 0.03 if i.flags.get("hole") else 0.0  # the grip's end with the hole through it
+    start = max(end - 0.005, 0.0)  # the solid grip overlaps it a little, so no seam shows
+    handle = flat_bar(L - start, 0.02, 0.012, start, 0.03, corner=0.008)
     head = M.box((p["head"], 0.05, 0.022), (L + p["head"] / 2, 0, 0.03))
     bristles = M.box((p["head"] * 0.95, 0.045, 0.02), (L + p["head"] / 2, 0, 0.01))
     parts = [_part(handle, i, name="handle"), _part(head, i, name="head"),
              _part(bristles, i, "plastic", colour=i.accent, texture="speckle", name="bristles")]
-    if i.flags.get("hole"):
-        parts.append(_part(hang_loop(-0.012, 0.03, 0.011, 0.004), i, "second", name="loop"))
+    if end:
+        parts.append(_part(holed_bar(end, 0.02, 0.012, (0.009, 0.009), 0, 0.03, 0.008), i, name="loop"))
     return parts
 
 

@@ -180,6 +180,53 @@ def extrude(polygon, thickness: float) -> Mesh:
     return Mesh(verts, np.vstack([side, cap_b, cap_t]).astype(np.int32))
 
 
+def extrude_with_hole(outline, hole_centre, hole_radii, thickness: float, n: int = 32) -> Mesh:
+    """Extrude a convex outline (k x 2, xy plane) with an elliptical hole through it, along z.
+
+    The part of a handle that a hook goes through: a flat grip with a round or slotted hole.
+    The outline is resampled at ``n`` directions from ``hole_centre`` (it must be convex, or
+    star-shaped about that point), and the hole, with semi-axes ``hole_radii`` (x, y), at the
+    same directions, so top and bottom are quad strips between the two rings and the hole's
+    wall is open to the camera.
+    """
+    poly = np.asarray(outline, float)
+    c = np.asarray(hole_centre, float)
+    rx, ry = hole_radii
+    rel = poly - c
+    if np.cross(rel, np.roll(rel, -1, axis=0)).sum() < 0:  # clockwise: walk it the other way
+        rel = rel[::-1]
+    theta = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    direction = np.stack([np.cos(theta), np.sin(theta)], 1)
+    # The outline's edge each direction leaves through, then where: c + t d = p_k + s (p_k+1 - p_k).
+    vertex_angle = np.mod(np.arctan2(rel[:, 1], rel[:, 0]), 2 * np.pi)
+    first = int(np.argmin(vertex_angle))
+    rel, vertex_angle = np.roll(rel, -first, axis=0), np.roll(vertex_angle, -first)
+    k = np.searchsorted(vertex_angle, theta, side="right") - 1
+    k = np.where(k < 0, len(rel) - 1, k)  # before the first vertex: the closing edge
+    start, edge = rel[k], np.roll(rel, -1, axis=0)[k] - rel[k]
+    r_out = np.cross(start, edge) / np.cross(direction, edge)
+    outer = c + direction * r_out[:, None]
+    r_in = 1 / np.sqrt((direction[:, 0] / rx) ** 2 + (direction[:, 1] / ry) ** 2)  # the ellipse along each ray
+    if np.any(r_in >= r_out):
+        raise ValueError("the hole does not fit inside the outline")
+    inner = c + direction * r_in[:, None]
+    h = thickness / 2
+    rings = [np.column_stack([ring, np.full(n, z)]) for ring in (outer, inner) for z in (-h, h)]
+    verts = np.vstack(rings)  # outer bottom, outer top, inner bottom, inner top: n each
+    i = np.arange(n)
+    j = (i + 1) % n
+
+    def strip(a, b):  # the quads between rings a and b (offsets of n), as two triangles each
+        return np.vstack([np.stack([a + i, a + j, b + j], 1), np.stack([a + i, b + j, b + i], 1)])
+
+    def flipped(t):
+        return t[:, [0, 2, 1]]
+
+    # Outward everywhere: the outer wall away from the hole, its wall towards it, top up, bottom down.
+    tris = np.vstack([strip(0, n), flipped(strip(2 * n, 3 * n)), flipped(strip(0, 2 * n)), strip(n, 3 * n)])
+    return Mesh(verts, tris.astype(np.int32))
+
+
 def rounded_rect(length: float, width: float, corner: float, steps: int = 4) -> np.ndarray:
     """Outline (k x 2) of a rectangle with rounded corners centred at the origin."""
     corner = min(corner, length / 2, width / 2)

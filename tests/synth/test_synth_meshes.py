@@ -64,3 +64,31 @@ def test_vertex_normals_point_outward_on_a_sphere():
     # Consistent winding: every normal is (anti-)parallel to the radius with the same sign.
     cos = np.sum(n * radial, axis=1)
     assert (np.abs(cos) > 0.95).mean() > 0.95 and (np.sign(cos[np.abs(cos) > 0.95]) == np.sign(cos[0])).all()
+
+
+def test_extrude_with_hole_volume_is_the_plate_less_the_hole():
+    outline = M.rounded_rect(0.04, 0.024, 0.008, steps=64)
+    plate_area = 0.04 * 0.024 - (4 - np.pi) * 0.008**2
+    m = M.extrude_with_hole(outline, (0.005, 0.0), (0.009, 0.004), 0.016, n=512)
+    # Divergence theorem: a consistently outward shell, so the signed volume is positive.
+    assert signed_volume(m) == pytest.approx((plate_area - np.pi * 0.009 * 0.004) * 0.016, rel=2e-3)
+    lo, hi = m.bounds
+    np.testing.assert_allclose(lo, [-0.02, -0.012, -0.008], atol=1e-4)
+    np.testing.assert_allclose(hi, [0.02, 0.012, 0.008], atol=1e-4)
+
+
+def test_extrude_with_hole_lets_a_ray_through_the_hole_only():
+    o3d = pytest.importorskip("open3d")
+    m = M.extrude_with_hole(M.rounded_rect(0.04, 0.024, 0.008), (0.005, 0.0), (0.006, 0.006), 0.01)
+    scene = o3d.t.geometry.RaycastingScene()
+    scene.add_triangles(o3d.core.Tensor(m.vertices.astype(np.float32)), o3d.core.Tensor(m.triangles.astype(np.uint32)))
+    # Straight down onto the hole's centre, onto the solid beside it, and beside the plate.
+    rays = np.array([[0.005, 0, 1, 0, 0, -1], [-0.012, 0, 1, 0, 0, -1], [0.03, 0, 1, 0, 0, -1]], np.float32)
+    t_hit = scene.cast_rays(o3d.core.Tensor(rays))["t_hit"].numpy()
+    assert np.isinf(t_hit[0]) and np.isinf(t_hit[2])
+    assert t_hit[1] == pytest.approx(1 - 0.005, abs=1e-5)
+
+
+def test_extrude_with_hole_refuses_a_hole_wider_than_the_plate():
+    with pytest.raises(ValueError, match="does not fit"):
+        M.extrude_with_hole(M.rounded_rect(0.04, 0.024, 0.008), (0.0, 0.0), (0.009, 0.013), 0.01)
