@@ -142,6 +142,8 @@ RULES: dict[str, Callable[[Any], None]] = {
     "features.crop_background": one_of("keep", "neutral"),
     "features.crop_shape": one_of("square", "box"),
     "synth.plan.min_per_type": integer(1),
+    "domain_shift_folds": integer(2),
+    "domain_shift_layouts": integer(1),
     "shards": integer(1),
     "shard": integer(0, also=(None,)),
 }

@@ -64,6 +64,17 @@ def test_bad_train_config_is_one_line_exit_2_before_any_work(capsys, tmp_path, o
     assert not (tmp_path / "train").exists()  # nothing started
 
 
+@pytest.mark.parametrize("override, expected", [
+    ("domain_shift_layouts=0", "domain_shift_layouts=0: must be an integer >= 1"),
+    ("domain_shift_layouts=many", "domain_shift_layouts=many: must be an integer >= 1"),
+    ("domain_shift_folds=1", "domain_shift_folds=1: must be an integer >= 2"),
+])
+def test_bad_domain_shift_setting_is_one_line_before_any_work(capsys, tmp_path, override, expected):
+    code, err = run_cli(capsys, "transfer", f"outputs_root={tmp_path}", f"captures={tmp_path}", override)
+    assert_one_line(code, err, "affordlearn transfer: error:", expected)
+    assert not (tmp_path / "transfer").exists()
+
+
 def test_every_job_of_a_sweep_is_checked_before_the_first_runs(capsys, tmp_path):
     code, err = run_cli(capsys, "evaluate", "-m", f"outputs_root={tmp_path}", "evaluate.svm_c=1.0,-1.0")
     assert_one_line(code, err, "evaluate.svm_c=-1.0: must be a number > 0")

@@ -11,6 +11,8 @@ defaults:
 captures: null           # folder of labelled captures (SPEC section 3 layout, labels.csv required)
 threshold: 0.5           # LMCA-R and kNN call a capture positive when the mean vote share reaches this
 domain_shift_folds: 5    # object-grouped folds of the synthetic-vs-real diagnostic per feature group
+domain_shift_layouts: 8  # fold layouts it is measured on (the first deterministic, the rest seeded): domain_shift.csv
+                         # has their mean AUC (auc) and highest (auc_max); a group is shared when auc_max is in bound
 vote: balanced           # balanced: each k-NN vote (LMCA-R and kNN) weighs 1 / its class's training size, since the
                          # real captures' share of positives is unknown; plain: the paper's majority of the k votes
 lmca_score: soft         # how every LMCA-R row scores a capture. soft: each synthetic training capture votes with
@@ -22,7 +24,8 @@ align: none              # moments: before any model sees them, each column of t
                          # domain-shift diagnostic, which picks the shared groups, still sees them as captured)
 baselines: [knn, svm, cnn_svm]   # the baselines scored beside LMCA-R (fitted on each split, CV-chosen PCA)
 shared_groups:           # LMCA-R, shared groups (an extra row): the feature groups synthetic and real captures
-  max_shift_auc: 0.8     # share, i.e. whose synthetic-vs-real AUC (domain_shift.csv, no labels) is at most this;
+  max_shift_auc: 0.8     # share, i.e. whose synthetic-vs-real AUC (domain_shift.csv, no labels) is at most this on
+                         # every fold layout (auc_max);
                          # LMCA-R cross-validated on them over the same splits as train; null: off
   cnn_components: 16     # and the first this many principal components of the CNN embedding (CNN-SVM's input,
                          # axes fitted on each split's synthetic training captures) as further columns; 0: off

@@ -417,6 +417,19 @@ def grouped_folds(domain: np.ndarray, groups: np.ndarray, n_folds: int) -> np.nd
     return fold
 
 
+def shuffled_grouped_folds(domain: np.ndarray, groups: np.ndarray, n_folds: int, seed: int) -> np.ndarray:
+    """:func:`grouped_folds` with each domain's groups dealt in a seeded random order instead of by size."""
+    domain = np.asarray(domain)
+    groups = np.asarray(groups).astype(str)
+    rng = np.random.default_rng(int(seed))
+    fold = np.full(domain.shape[0], -1, dtype=np.int64)
+    for d in np.unique(domain):
+        names = np.unique(groups[domain == d])
+        for i, g in enumerate(names[rng.permutation(names.size)]):
+            fold[(domain == d) & (groups == g)] = i % n_folds
+    return fold
+
+
 def domain_shift_auc(X: np.ndarray, domain: np.ndarray, fold: np.ndarray, C: float = 1.0) -> float:
     """Out-of-fold ROC AUC of an L2 logistic regression telling domain 1 from domain 0 on X.
 
@@ -447,19 +460,30 @@ def domain_shift_frame(
     groups_b: np.ndarray,
     feature_groups: Sequence[tuple[str, int, int]],
     n_folds: int = 5,
+    n_layouts: int = 1,
+    seed: int = 0,
 ) -> pd.DataFrame:
     """Per feature group (name, start, stop), and for all columns: how distinguishable a and b are.
 
-    Returns a DataFrame with group, columns and auc (out-of-fold, object-grouped folds), one row
-    per group in the given order, then ``all``.
+    Returns a DataFrame with group, columns, auc and auc_max, one row per group in the given
+    order, then ``all``. Each AUC is out-of-fold over object-grouped folds; with ``n_layouts`` > 1
+    it is measured on that many fold layouts (the first :func:`grouped_folds`' deterministic one,
+    the others :func:`shuffled_grouped_folds` seeded from ``seed``): ``auc`` is their mean and
+    ``auc_max`` the highest. With ten real objects one layout's AUC moves by a few hundredths,
+    enough to carry a group across a fixed bound; ``auc_max`` is the conservative reading.
     """
     X = np.vstack([X_a, X_b])
     domain = np.r_[np.zeros(X_a.shape[0], bool), np.ones(X_b.shape[0], bool)]
     groups = np.r_[np.asarray(groups_a).astype(str), np.asarray(groups_b).astype(str)]
-    fold = grouped_folds(domain, groups, n_folds)
-    rows = [{"group": name, "columns": stop - start, "auc": domain_shift_auc(X[:, start:stop], domain, fold)}
-            for name, start, stop in feature_groups]
-    rows.append({"group": "all", "columns": X.shape[1], "auc": domain_shift_auc(X, domain, fold)})
+    if int(n_layouts) < 1:
+        raise ValueError(f"need at least one fold layout, got {n_layouts}")
+    layouts = [grouped_folds(domain, groups, n_folds)]
+    layouts += [shuffled_grouped_folds(domain, groups, n_folds, int(seed) + k) for k in range(1, int(n_layouts))]
+    columns = list(feature_groups) + [("all", 0, X.shape[1])]
+    rows = []
+    for name, start, stop in columns:
+        aucs = [domain_shift_auc(X[:, start:stop], domain, fold) for fold in layouts]
+        rows.append({"group": name, "columns": stop - start, "auc": float(np.mean(aucs)), "auc_max": float(np.max(aucs))})
     return pd.DataFrame(rows)
 
 
@@ -491,12 +515,15 @@ def nested_group_drops(shift: pd.DataFrame) -> list[list[str]]:
 def shared_groups(shift: pd.DataFrame, max_auc: float) -> list[str]:
     """The feature groups the two domains share: those a classifier tells apart with ROC AUC <= ``max_auc``.
 
-    ``shift`` is :func:`domain_shift_frame`'s output (the ``all`` row is ignored). It needs only
+    ``shift`` is :func:`domain_shift_frame`'s output (the ``all`` row is ignored). A group is
+    shared only when every fold layout's AUC is within the bound (``auc_max``; ``auc`` for a
+    frame without it), so estimation noise cannot carry a group across the bound. It needs only
     the features of both domains, never a label, so choosing the groups this way looks at no
     answer of the captures it scores. Groups keep the table's order.
     """
     per_group = shift[shift["group"] != "all"]
-    return per_group.loc[per_group["auc"].to_numpy(float) <= float(max_auc), "group"].tolist()
+    auc = per_group["auc_max" if "auc_max" in per_group.columns else "auc"].to_numpy(float)
+    return per_group.loc[auc <= float(max_auc), "group"].tolist()
 
 
 def group_columns(groups: Sequence, names: Sequence[str], n_columns: int) -> np.ndarray:

@@ -287,7 +287,8 @@ def validated_lmca(cfg: DictConfig, out: artifacts.Staging, X: np.ndarray, X_rea
         keep = keep_all
         if "groups" in choose:
             shift = tr.domain_shift_frame(X, X_real[val], syn_objects, objects[val],
-                                          [(g.name, g.start, g.stop) for g in groups], n_folds=int(cfg.domain_shift_folds))
+                                          [(g.name, g.start, g.stop) for g in groups], n_folds=int(cfg.domain_shift_folds),
+                                          n_layouts=int(cfg.domain_shift_layouts), seed=int(cfg.seed))
             candidates = tr.nested_group_drops(shift)
             masks = [keep_all & ~tr.group_columns(groups, drop, X.shape[1]) for drop in candidates]
             # LMCA-R projects to n_components dimensions: it needs at least that many columns
@@ -345,9 +346,10 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
     params = OmegaConf.to_container(cfg.evaluate, resolve=True)
     threshold = float(cfg.threshold)
     n_folds = int(cfg.domain_shift_folds)
+    n_layouts = int(cfg.domain_shift_layouts)
     validation = OmegaConf.to_container(cfg.validation, resolve=True)
     shared = OmegaConf.to_container(cfg.shared_groups, resolve=True)
-    config = {"threshold": threshold, "vote": str(cfg.vote), "lmca_score": str(cfg.lmca_score), "evaluate": params, "baselines": [str(b) for b in cfg.baselines], "domain_shift_folds": n_folds, "seed": int(cfg.seed),
+    config = {"threshold": threshold, "vote": str(cfg.vote), "lmca_score": str(cfg.lmca_score), "evaluate": params, "baselines": [str(b) for b in cfg.baselines], "domain_shift_folds": n_folds, "domain_shift_layouts": n_layouts, "seed": int(cfg.seed),
               **({"align": align} if align != "none" else {}),
               **({"validation": validation} if int(validation["folds"]) else {}),
               **({"shared_groups": shared} if shared["max_shift_auc"] is not None else {})}
@@ -429,7 +431,8 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
         # the shift between the datasets as captured, before any alignment: with every column's mean and
         # SD matched, a linear classifier cannot tell the groups apart by construction, not by merit
         shift = tr.domain_shift_frame(X, X_real_raw, syn_objects, objects,
-                                      [(g.name, g.start, g.stop) for g in groups], n_folds=n_folds)
+                                      [(g.name, g.start, g.stop) for g in groups], n_folds=n_folds,
+                                      n_layouts=n_layouts, seed=int(cfg.seed))
         shift.to_csv(out.dir / "domain_shift.csv", index=False, float_format="%.6g")
         if shared["max_shift_auc"] is not None:
             invariant = shared_groups_lmca(cfg, out, X, X_real, groups, shift, jobs, dict(train.config["lmca"]),
