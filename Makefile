@@ -28,7 +28,7 @@ help:
 	@echo "make test           set up, then run the test suite"
 	@echo "make bench          set up, then run every benchmark under benchmarks/"
 	@echo "make paper-tables SEED=1   the same with another seed of the dataset and the splits"
-	@echo "make paper-tables-seeds    after paper-tables: synth -> evaluate for SEEDS (default 1 2), the spread over"
+	@echo "make paper-tables-seeds    after paper-tables: synth -> evaluate [-> transfer] for SEEDS (default 1 2), the spread over"
 	@echo "                           the main run's seed and them (affordlearn seeds), the report again, the lock"
 
 setup: system-libs $(STAMP) model
@@ -72,13 +72,19 @@ paper-tables: setup
 	$(BIN)/affordlearn report $(SEED_ARG)
 	$(BIN)/affordlearn lock file=paper-tables.lock.json
 
-# One seed of the sweep (SEED required), in outputs/seeds/<SEED>/: Table 1 and the ablation.
+# One seed of the sweep (SEED required), in outputs/seeds/<SEED>/: Table 1 and the ablation, and the
+# synthetic-to-real table when the real captures are there.
 seed-run:
 	@test -n "$(SEED)" || { echo "make seed-run needs SEED=<n>"; exit 2; }
 	$(BIN)/affordlearn synth seed=$(SEED) outputs_root=outputs/seeds/$(SEED)
 	$(BIN)/affordlearn extract seed=$(SEED) outputs_root=outputs/seeds/$(SEED)
 	$(BIN)/affordlearn train seed=$(SEED) outputs_root=outputs/seeds/$(SEED)
 	$(BIN)/affordlearn evaluate ablation=true seed=$(SEED) outputs_root=outputs/seeds/$(SEED)
+	@if [ -d $(REAL_CAPTURES) ]; then \
+		$(BIN)/affordlearn transfer captures=$(REAL_CAPTURES) seed=$(SEED) outputs_root=outputs/seeds/$(SEED); \
+	else \
+		echo "no $(REAL_CAPTURES): no synthetic-to-real table for seed $(SEED)"; \
+	fi
 
 # The seed sweep (after paper-tables: its run is the first seed), then the report again with the spread,
 # locked (the lock then names the seeds artifact, and readme-tables writes its spread).

@@ -15,6 +15,7 @@ from affordlearn.analysis import claims as checks
 from affordlearn.analysis import report as doc
 from affordlearn.text import display_name
 from affordlearn.stages import STAGES
+from affordlearn.stages import seeds as seeds_stage
 from affordlearn.stages._analysis import provenance_chain
 from affordlearn.stages._common import hydra_stage
 
@@ -203,7 +204,7 @@ def _seed_stability(seeds: artifacts.Artifact, figures: _Figures) -> list[doc.Bl
     blocks = _opening("Seed stability",
         "`make paper-tables-seeds` reran synth -> extract -> train -> evaluate with other seeds (a new synthetic dataset "
         "and new splits each); below, the spread of every Table 1 average over those seeds (seeds artifact "
-        f"{seeds.key}).", level=3)
+        f"{seeds.key}).{seeds_stage.transfer_spread_text(seeds)}", level=3)
     blocks.append(doc.table(seeds.file("spread.md").read_text(), "Table 1 averages over seeds"))
     blocks.append(figures.of(seeds, "figures/seed_spread.png",
                              "Average F1 per method and the share of features kept, one dot per seed; stars: the paper"))

@@ -9,6 +9,10 @@ or, failing that, from ``<outputs_root>`` itself, and writes
 
 - ``seeds.csv``: one row per seed: its evaluate key, every method's average F1 and accuracy, LMCA-R's
   share of features kept, LMCA-R's margin over each baseline, and the ablation's mean F1 per d;
+  and, when the seed's root holds a transfer artifact made from that seed's training (``make
+  paper-tables-seeds`` runs one when the real captures are there), its key and every method's mean
+  F1 and ROC AUC on the real captures (``transfer_<method>_{f1,auc}``), so the synthetic-to-real
+  table's spread over synthetic datasets is measured too;
 - ``spread.{csv,md}``: per quantity the mean, sample standard deviation, minimum and maximum over seeds;
 - ``figures/seed_spread.png``: the average F1 of every method and the share kept, one dot per seed,
   beside the paper's published value.
@@ -64,6 +68,44 @@ def evaluate_for_seed(outputs_root: str | Path, seed: int) -> tuple[artifacts.Ar
                            f"`make paper-tables SEED={seed}`) first")
 
 
+def transfer_for(root: Path, evaluate: artifacts.Artifact) -> artifacts.Artifact | None:
+    """The latest complete transfer artifact in ``root`` scored with ``evaluate``'s train artifact (None: none)."""
+    folder = root / "transfer"
+    if not folder.is_dir():
+        return None
+    train_key = artifacts.upstream(root, evaluate, "train").key
+    candidates = []
+    for path in folder.iterdir():
+        manifest = artifacts.read_manifest(path) if path.is_dir() else None
+        if manifest is None or manifest.get("purpose"):
+            continue
+        art = artifacts.Artifact("transfer", path.name, path, manifest)
+        try:
+            trained = artifacts.upstream(root, art, "train")
+        except AffordlearnError:
+            continue
+        if trained.key == train_key:
+            candidates.append((float(manifest.get("timings", {}).get("finished_unix", 0.0)), art))
+    return max(candidates, key=lambda c: c[0])[1] if candidates else None
+
+
+def transfer_columns(transfer: artifacts.Artifact) -> dict:
+    """Every method's mean F1 and ROC AUC over the real captures' affordances (``transfer.csv``'s average row)."""
+    from affordlearn.evaluation.transfer import TRANSFER_METHODS
+
+    table = pd.read_csv(transfer.file("transfer.csv"))
+    average = table[table["affordance"] == "average"]
+    if len(average) != 1:
+        raise AffordlearnError(f"{transfer.path / 'transfer.csv'}: no single 'average' row")
+    average = average.iloc[0]
+    row: dict[str, object] = {"transfer_key": transfer.key}
+    for method in TRANSFER_METHODS:
+        for metric in ("f1", "auc"):
+            if f"{method}_{metric}" in average.index:
+                row[f"transfer_{method}_{metric}"] = float(average[f"{method}_{metric}"])
+    return row
+
+
 def seed_row(seed: int, evaluate: artifacts.Artifact) -> dict:
     """The averages of one seed's Table 1 (and ablation, when evaluate ran it)."""
     table = pd.read_csv(evaluate.file("table1.csv"))
@@ -87,11 +129,19 @@ def seed_row(seed: int, evaluate: artifacts.Artifact) -> dict:
     return row
 
 
+def transfer_spread_text(seeds: artifacts.Artifact) -> str:
+    """A sentence saying what the spread's ``transfer_*`` rows are ("" when it has none)."""
+    if "transfer_key" not in pd.read_csv(seeds.file("seeds.csv"), nrows=0).columns:
+        return ""
+    return (" The `transfer_<method>_{f1,auc}` rows are the synthetic-to-real table's mean F1 and ROC AUC on the "
+            "real captures, each seed's synthetic training scored on the same real folder.")
+
+
 def spread_frame(per_seed: pd.DataFrame) -> pd.DataFrame:
     """Mean, sample standard deviation, min and max over seeds of every numeric quantity."""
     rows = []
     for column in per_seed.columns:
-        if column in ("seed", "evaluate_key", "lmca_best"):
+        if column in ("seed", "evaluate_key", "transfer_key", "lmca_best"):
             continue
         values = pd.to_numeric(per_seed[column], errors="coerce").dropna().to_numpy(float)
         rows.append({"quantity": column, "n_seeds": len(values),
@@ -161,9 +211,14 @@ def run(cfg) -> artifacts.Artifact:
                                "each once")
     found = {s: evaluate_for_seed(outputs_root, s) for s in seeds}
     evaluations = {s: art for s, (art, _) in found.items()}
+    transfers = {s: t for s, (art, root) in found.items() if (t := transfer_for(root, art)) is not None}
+    if transfers and len(transfers) < len(seeds):
+        log.info("seeds: transfer artifacts for seeds %s only; the transfer spread is over those",
+                 ", ".join(str(s) for s in transfers))
 
     def build(out: artifacts.Staging) -> None:
-        per_seed = pd.DataFrame([seed_row(s, evaluations[s]) for s in seeds])
+        per_seed = pd.DataFrame([{**seed_row(s, evaluations[s]),
+                                  **(transfer_columns(transfers[s]) if s in transfers else {})} for s in seeds])
         per_seed.to_csv(out.dir / "seeds.csv", index=False, float_format="%.6g")
         spread = spread_frame(per_seed)
         spread.to_csv(out.dir / "spread.csv", index=False, float_format="%.6g")
@@ -183,6 +238,7 @@ def run(cfg) -> artifacts.Artifact:
         out.note("roots", {str(s): str(root) for s, (_, root) in found.items()})
 
     inputs = {f"evaluate_seed{s}": art for s, art in evaluations.items()}
+    inputs.update({f"transfer_seed{s}": art for s, art in transfers.items()})
     return artifacts.produce(cfg, "seeds", config={"seeds": seeds}, inputs=inputs, build=build)
 
 
