@@ -219,6 +219,20 @@ def holed_bar(length, width, thickness, hole, x0=0.0, z=0.0, corner=0.004) -> M.
     return M.transform(plate, None, (x0 + length / 2, 0, z))
 
 
+def flat_grip(length, width, thickness, z, hole=None, end=0.035, corner=0.004) -> tuple[M.Mesh, M.Mesh | None]:
+    """A flat handle along x from 0 to ``length`` at height ``z``, and its holed end, if any.
+
+    With ``hole`` (the hole's length and width) the grip's first ``end`` metres are a
+    :func:`holed_bar` that the solid rest overlaps by 5 mm, so no seam shows; without, the solid
+    grip is the whole handle and the second mesh is None.
+    """
+    if hole is None:
+        return flat_bar(length, width, thickness, 0, z, corner=corner), None
+    start = end - 0.005
+    return (flat_bar(length - start, width, thickness, start, z, corner=corner),
+            holed_bar(end, width, thickness, hole, 0, z, corner))
+
+
 def hang_loop(x, z, radius=0.012, thickness=0.0025) -> M.Mesh:
     """A flat ring at a handle's end: the hole or loop a utensil hangs from."""
     return M.transform(M.torus_arc(radius, thickness, steps=24, segments=8), M.rotation("x", np.pi / 2), (x, 0, z))
@@ -579,12 +593,10 @@ def _spatula(i: Instance):
     L = p["handle"]
     head = flat_bar(p["head_len"], p["head_w"], 0.003, L - 0.01, 0.0015, corner=0.01)
     neck = M.transform(flat_bar(0.05, 0.014, 0.004), M.rotation("y", 0.2), (L - 0.05, 0, 0.013))
-    end = 0.035 if i.flags.get("hole") else 0.0  # the grip's end with the hole through it
-    start = max(end - 0.005, 0.0)  # the solid grip overlaps it a little, so no seam shows
-    handle = flat_bar(L - 0.04 - start, 0.024, 0.016, start, 0.022)
+    handle, holed = flat_grip(L - 0.04, 0.024, 0.016, 0.022, (0.02, 0.008) if i.flags.get("hole") else None)
     parts = [_part(head, i, name="head"), _part(neck, i, name="neck"), _part(handle, i, "second", name="handle")]
-    if end:
-        parts.append(_part(holed_bar(end, 0.024, 0.016, (0.02, 0.008), 0, 0.022), i, "second", name="loop"))
+    if holed is not None:
+        parts.append(_part(holed, i, "second", name="loop"))
     return parts
 
 
@@ -594,12 +606,10 @@ def _scraper(i: Instance):
     W = p["blade_w"]
     blade = M.transform(M.extrude(np.array([[0, -0.012], [p["blade_len"], -W / 2], [p["blade_len"], W / 2], [0, 0.012]]),
                                   0.0015), None, (L, 0, 0.0015))
-    end = 0.035 if i.flags.get("hole") else 0.0  # the grip's end with the hole through it
-    start = max(end - 0.005, 0.0)  # the solid grip overlaps it a little, so no seam shows
-    handle = flat_bar(L - start, 0.028, 0.02, start, 0.012, corner=0.008)
+    handle, holed = flat_grip(L, 0.028, 0.02, 0.012, (0.011, 0.011) if i.flags.get("hole") else None, corner=0.008)
     parts = [_part(blade, i, "metal", colour=(0.7, 0.7, 0.72), name="blade"), _part(handle, i, "second", name="handle")]
-    if end:
-        parts.append(_part(holed_bar(end, 0.028, 0.02, (0.011, 0.011), 0, 0.012, 0.008), i, "second", name="loop"))
+    if holed is not None:
+        parts.append(_part(holed, i, "second", name="loop"))
     return parts
 
 
@@ -675,15 +685,14 @@ def _screwdriver(i: Instance):
 def _brush(i: Instance):
     p = i.params
     L = p["handle"]
-    end = 0.03 if i.flags.get("hole") else 0.0  # the grip's end with the hole through it
-    start = max(end - 0.005, 0.0)  # the solid grip overlaps it a little, so no seam shows
-    handle = flat_bar(L - start, 0.02, 0.012, start, 0.03, corner=0.008)
+    handle, holed = flat_grip(L, 0.02, 0.012, 0.03, (0.009, 0.009) if i.flags.get("hole") else None, end=0.03,
+                              corner=0.008)
     head = M.box((p["head"], 0.05, 0.022), (L + p["head"] / 2, 0, 0.03))
     bristles = M.box((p["head"] * 0.95, 0.045, 0.02), (L + p["head"] / 2, 0, 0.01))
     parts = [_part(handle, i, name="handle"), _part(head, i, name="head"),
              _part(bristles, i, "plastic", colour=i.accent, texture="speckle", name="bristles")]
-    if end:
-        parts.append(_part(holed_bar(end, 0.02, 0.012, (0.009, 0.009), 0, 0.03, 0.008), i, name="loop"))
+    if holed is not None:
+        parts.append(_part(holed, i, name="loop"))
     return parts
 
 
