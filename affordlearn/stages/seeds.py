@@ -42,19 +42,23 @@ def seed_root(outputs_root: str | Path, seed: int) -> Path:
     return Path(outputs_root) / "seeds" / str(int(seed))
 
 
-def _latest_with_seed(root: Path, seed: int) -> artifacts.Artifact | None:
-    folder = root / "evaluate"
+def _latest_trained(root: Path, stage: str, wanted) -> artifacts.Artifact | None:
+    """The latest complete ``stage`` artifact in ``root`` whose train artifact satisfies ``wanted`` (None: none)."""
+    folder = root / stage
     candidates = []
     if folder.is_dir():
         for path in folder.iterdir():
             manifest = artifacts.read_manifest(path) if path.is_dir() else None
             if manifest is None or manifest.get("purpose"):
                 continue
-            art = artifacts.Artifact("evaluate", path.name, path, manifest)
-            train = artifacts.upstream(root, art, "train")
-            if int(train.config.get("seed", -1)) == int(seed):
+            art = artifacts.Artifact(stage, path.name, path, manifest)
+            if wanted(artifacts.upstream(root, art, "train")):
                 candidates.append((float(manifest.get("timings", {}).get("finished_unix", 0.0)), art))
     return max(candidates, key=lambda c: c[0])[1] if candidates else None
+
+
+def _latest_with_seed(root: Path, seed: int) -> artifacts.Artifact | None:
+    return _latest_trained(root, "evaluate", lambda train: int(train.config.get("seed", -1)) == int(seed))
 
 
 def evaluate_for_seed(outputs_root: str | Path, seed: int) -> tuple[artifacts.Artifact, Path]:
@@ -70,23 +74,8 @@ def evaluate_for_seed(outputs_root: str | Path, seed: int) -> tuple[artifacts.Ar
 
 def transfer_for(root: Path, evaluate: artifacts.Artifact) -> artifacts.Artifact | None:
     """The latest complete transfer artifact in ``root`` scored with ``evaluate``'s train artifact (None: none)."""
-    folder = root / "transfer"
-    if not folder.is_dir():
-        return None
     train_key = artifacts.upstream(root, evaluate, "train").key
-    candidates = []
-    for path in folder.iterdir():
-        manifest = artifacts.read_manifest(path) if path.is_dir() else None
-        if manifest is None or manifest.get("purpose"):
-            continue
-        art = artifacts.Artifact("transfer", path.name, path, manifest)
-        try:
-            trained = artifacts.upstream(root, art, "train")
-        except AffordlearnError:
-            continue
-        if trained.key == train_key:
-            candidates.append((float(manifest.get("timings", {}).get("finished_unix", 0.0)), art))
-    return max(candidates, key=lambda c: c[0])[1] if candidates else None
+    return _latest_trained(root, "transfer", lambda train: train.key == train_key)
 
 
 def transfer_columns(transfer: artifacts.Artifact) -> dict:
