@@ -133,6 +133,7 @@ RULES: dict[str, Callable[[Any], None]] = {
     "split.train_fraction": number(0.0, 1.0, open_low=True, open_high=True),
     "split.cv_folds": integer(2),
     "split.group_by": text_or_null,
+    "shared_groups.group_by": text_or_null,
     "evaluate.knn_neighbors": integer(1),
     "evaluate.pca_max_components": integer(0),
     "evaluate.svm_c": number(0.0, open_low=True),

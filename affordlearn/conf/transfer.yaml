@@ -29,6 +29,9 @@ shared_groups:           # LMCA-R, shared groups (an extra row): the feature gro
                          # LMCA-R cross-validated on them over the same splits as train; null: off
   cnn_components: 16     # and the first this many principal components of the CNN embedding (CNN-SVM's input,
                          # axes fitted on each split's synthetic training captures) as further columns; 0: off
+  group_by: object       # the row's 25 splits and CV folds keep every view of a synthetic object on one side (train's
+                         # plan redrawn as with split.group_by=object, same seeds), so c and lambda are chosen on
+                         # objects the folds did not train on, as the real ones are; null: train's own splits
 validation:              # LMCA-R, real-validated (an extra row): off when folds = 0
   folds: 0               # k >= 2: real objects dealt into k folds (seeded); each fold is scored by the
                          # choice that did best on the other folds' objects, never on its own

@@ -12,6 +12,8 @@ splits of ``stirring`` are the same whether it is trained alone, in a sweep, or 
 from __future__ import annotations
 
 import zlib
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 
@@ -204,3 +206,55 @@ def group_class_counts(y: np.ndarray, groups: np.ndarray) -> tuple[int, int]:
     unit_label = positives * 2 >= np.bincount(unit_of_sample, minlength=n_units)
     n_pos = int(unit_label.sum())
     return n_pos, int(unit_label.size - n_pos)
+
+
+def plan_affordance(
+    y: np.ndarray,
+    affordance: str,
+    *,
+    seed: int,
+    split_cfg: Mapping[str, Any],
+    n_neighbors: int,
+    groups: np.ndarray | None,
+) -> dict[str, Any]:
+    """An affordance's split plan: training masks, CV folds, seeds and which splits can train.
+
+    The one place the plan is drawn: train fits it, and transfer redraws it with ``group_by``
+    for the shared-groups row (``shared_groups.group_by``).
+
+    Parameters
+    ----------
+    y : ndarray (N,) of bool, the affordance's labels
+    affordance : str, whose name seeds the plan with ``seed`` (:func:`affordance_seed`)
+    split_cfg : the ``split`` config (n_splits, train_fraction, cv_folds, group_by: its name in messages)
+    n_neighbors : int, LMCA-R's k (a CV fold must train on more than k of each class)
+    groups : ndarray (N,) or None, the group of every sample (e.g. its object): each group on one side
+
+    Returns
+    -------
+    dict with train (S, N) bool, fold (S, N) int8 (-1 on test samples), seeds (S,) and status
+    (S,): "ok" or why that split cannot train.
+    """
+    n_splits = int(split_cfg["n_splits"])
+    rng = np.random.default_rng(affordance_seed(seed, affordance))
+    train = stratified_splits(y, n_splits, float(split_cfg["train_fraction"]), rng, groups)
+    seeds = split_seeds(seed, affordance, n_splits)
+    folds = np.full(train.shape, -1, dtype=np.int8)
+    status = []
+    group_problem = None
+    group_name = str(split_cfg.get("group_by") or "group")
+    if groups is not None:
+        # a class needs a group on each side of the split before anything else can work
+        n_pos_groups, n_neg_groups = group_class_counts(y, groups)
+        if n_pos_groups < 2:
+            group_problem = f"not trainable: {n_pos_groups} positive {group_name}{'' if n_pos_groups == 1 else 's'}"
+        elif n_neg_groups < 2:
+            group_problem = f"not trainable: {n_neg_groups} negative {group_name}{'' if n_neg_groups == 1 else 's'}"
+    for s in range(n_splits):
+        mask = train[s]
+        folds[s, mask] = stratified_folds(
+            y[mask], int(split_cfg["cv_folds"]), np.random.default_rng(seeds[s]),
+            None if groups is None else groups[mask],
+        )
+        status.append(group_problem or trainability(y, mask, n_neighbors, folds[s], groups, group_name))
+    return {"train": train, "fold": folds, "seeds": seeds, "status": status}

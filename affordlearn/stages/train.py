@@ -20,14 +20,7 @@ from omegaconf import DictConfig, OmegaConf
 from affordlearn import artifacts, files
 from affordlearn.errors import AffordlearnError
 from affordlearn.evaluation.protocol import train_lmca_split
-from affordlearn.evaluation.splits import (
-    affordance_seed,
-    group_class_counts,
-    split_seeds,
-    stratified_folds,
-    stratified_splits,
-    trainability,
-)
+from affordlearn.evaluation.splits import plan_affordance
 from affordlearn.parallel import parallel_map
 from affordlearn.stages._common import check_reused_skips, hydra_stage, with_affordance_check
 
@@ -63,44 +56,6 @@ def split_groups(cfg: DictConfig, labels: pd.DataFrame, labels_path: Path) -> np
     if group_by not in labels.columns:
         raise AffordlearnError(f"{labels_path}: split.group_by={group_by} but there is no such column")
     return labels[group_by].astype(str).to_numpy()
-
-
-# --------------------------------------------------------------------------------------------
-# The plan: splits, folds, seeds and which splits can train, per affordance.
-
-def plan_affordance(
-    y: np.ndarray,
-    affordance: str,
-    *,
-    seed: int,
-    split_cfg: dict[str, Any],
-    n_neighbors: int,
-    groups: np.ndarray | None,
-) -> dict[str, Any]:
-    """Training masks (S, N), CV fold ids (S, N; -1 on test samples), seeds and status per split."""
-    n_splits = int(split_cfg["n_splits"])
-    rng = np.random.default_rng(affordance_seed(seed, affordance))
-    train = stratified_splits(y, n_splits, float(split_cfg["train_fraction"]), rng, groups)
-    seeds = split_seeds(seed, affordance, n_splits)
-    folds = np.full(train.shape, -1, dtype=np.int8)
-    status = []
-    group_problem = None
-    group_name = str(split_cfg.get("group_by") or "group")
-    if groups is not None:
-        # a class needs a group on each side of the split before anything else can work
-        n_pos_groups, n_neg_groups = group_class_counts(y, groups)
-        if n_pos_groups < 2:
-            group_problem = f"not trainable: {n_pos_groups} positive {group_name}{'' if n_pos_groups == 1 else 's'}"
-        elif n_neg_groups < 2:
-            group_problem = f"not trainable: {n_neg_groups} negative {group_name}{'' if n_neg_groups == 1 else 's'}"
-    for s in range(n_splits):
-        mask = train[s]
-        folds[s, mask] = stratified_folds(
-            y[mask], int(split_cfg["cv_folds"]), np.random.default_rng(seeds[s]),
-            None if groups is None else groups[mask],
-        )
-        status.append(group_problem or trainability(y, mask, n_neighbors, folds[s], groups, group_name))
-    return {"train": train, "fold": folds, "seeds": seeds, "status": status}
 
 
 def _train_job(item: dict[str, Any], X: np.ndarray, model: dict[str, Any]) -> dict[str, Any]:

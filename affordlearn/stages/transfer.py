@@ -48,7 +48,7 @@ from affordlearn.evaluation.protocol import (
     lmca_vote_share,
     train_lmca_split,
 )
-from affordlearn.evaluation.splits import split_seeds
+from affordlearn.evaluation.splits import plan_affordance, split_seeds
 from affordlearn.evaluation.tables import render_latex, render_markdown
 from affordlearn.files import affordance_columns, binary_labels, load_cnn, load_features, read_groups
 from affordlearn.learn import lmca_lam_max
@@ -151,16 +151,40 @@ def _shared_groups_job(item: dict[str, Any], X: np.ndarray, X_new: np.ndarray, k
                            res["scaler_scale"], n_neighbors, balanced=balanced, score=score)
 
 
+def grouped_jobs(jobs: list[dict[str, Any]], groups: np.ndarray, group_by: str, split_cfg: dict[str, Any],
+                 seed: int, n_neighbors: int) -> tuple[list[dict[str, Any]], dict[str, str]]:
+    """Train's (affordance, split) jobs redrawn with every member of a group (a synthetic object's views)
+    on one side of each split and in one CV fold: the plan ``train split.group_by=<group_by>`` draws,
+    with train's seed, splits and folds otherwise.
+
+    Returns the jobs of the splits that can train, and per affordance without any the reason.
+    """
+    grouped_cfg = {**split_cfg, "group_by": group_by}
+    redrawn, untrainable = [], {}
+    for affordance in dict.fromkeys(job["affordance"] for job in jobs):
+        y = next(job["y"] for job in jobs if job["affordance"] == affordance)
+        plan = plan_affordance(y, affordance, seed=seed, split_cfg=grouped_cfg, n_neighbors=n_neighbors, groups=groups)
+        ok = [s for s, status in enumerate(plan["status"]) if status == "ok"]
+        if not ok:
+            untrainable[affordance] = str(plan["status"][0])
+        redrawn += [{"affordance": affordance, "split": s, "y": y, "train": plan["train"][s], "fold": plan["fold"][s],
+                     "seed": int(plan["seeds"][s])} for s in ok]
+    return redrawn, untrainable
+
+
 def shared_groups_lmca(cfg: DictConfig, out: artifacts.Staging, X: np.ndarray, X_real: np.ndarray,
                        groups: list, shift: pd.DataFrame, jobs: list[dict[str, Any]], lmca: dict[str, Any],
-                       n_neighbors: int, E: np.ndarray | None,
-                       E_real: np.ndarray | None) -> dict[str, dict[int, np.ndarray]] | None:
-    """LMCA-R on the feature groups synthetic and real captures share, voted over the same 25 splits.
+                       n_neighbors: int, E: np.ndarray | None, E_real: np.ndarray | None,
+                       split_groups: np.ndarray | None, train_config: dict[str, Any]) -> dict[str, dict[int, np.ndarray]] | None:
+    """LMCA-R on the feature groups synthetic and real captures share, voted over 25 splits.
 
     The groups are those whose synthetic-vs-real ROC AUC (``domain_shift.csv``) is at most
     ``shared_groups.max_shift_auc``: a choice made from the features alone, without any real label.
     ``shared_groups.cnn_components`` > 0 appends that many principal components of the CNN embedding
     (CNN-SVM's input) to them, fitted on each split's training captures.
+    ``split_groups`` (the synthetic captures' ``shared_groups.group_by`` column, or None: train's own
+    splits) redraws train's splits and CV folds with each group on one side (:func:`grouped_jobs`),
+    so that c and lambda are chosen on objects the folds did not train on, as the real captures are.
     Returns affordance -> split -> scores, or None (with a note) when no group is shared.
     """
     max_auc = float(cfg.shared_groups.max_shift_auc)
@@ -171,6 +195,12 @@ def shared_groups_lmca(cfg: DictConfig, out: artifacts.Staging, X: np.ndarray, X
                  f"hold fewer than n_components={int(lmca['n_components'])} columns")
         return None
     n_cnn = int(cfg.shared_groups.cnn_components)
+    group_by = cfg.shared_groups.group_by
+    if split_groups is not None:
+        jobs, untrainable = grouped_jobs(jobs, split_groups, str(group_by), dict(train_config["split"]),
+                                         int(train_config["seed"]), n_neighbors)
+        for affordance, reason in untrainable.items():
+            out.note(f"lmca_invariant_{affordance}", f"no score: with shared_groups.group_by={group_by}, {reason}")
     if n_cnn and (E is None or E_real is None):
         out.note("shared_groups_cnn", f"shared_groups.cnn_components={n_cnn} not used: {NO_CNN}")
         n_cnn = 0
@@ -182,7 +212,7 @@ def shared_groups_lmca(cfg: DictConfig, out: artifacts.Staging, X: np.ndarray, X
     for job, share in zip(jobs, shares):
         scores.setdefault(job["affordance"], {})[job["split"]] = share
     out.note("shared_groups", {"max_shift_auc": max_auc, "groups": names, "columns": int(keep.sum()),
-                               "cnn_components": n_cnn})
+                               "cnn_components": n_cnn, "group_by": None if group_by is None else str(group_by)})
     log.info("transfer: LMCA-R on the %d groups synthetic and real captures share (AUC <= %g): %s%s",
              len(names), max_auc, ", ".join(names), f", + {n_cnn} CNN components" if n_cnn else "")
     return scores
@@ -349,6 +379,12 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
     n_layouts = int(cfg.domain_shift_layouts)
     validation = OmegaConf.to_container(cfg.validation, resolve=True)
     shared = OmegaConf.to_container(cfg.shared_groups, resolve=True)
+    shared_split_groups = None
+    if shared["max_shift_auc"] is not None and shared["group_by"] is not None:
+        if shared["group_by"] not in labels.columns:
+            raise AffordlearnError(f"{features.path / 'labels.csv'}: shared_groups.group_by={shared['group_by']} "
+                                   "but the training captures have no such column")
+        shared_split_groups = labels[shared["group_by"]].astype(str).to_numpy()
     config = {"threshold": threshold, "vote": str(cfg.vote), "lmca_score": str(cfg.lmca_score), "evaluate": params, "baselines": [str(b) for b in cfg.baselines], "domain_shift_folds": n_folds, "domain_shift_layouts": n_layouts, "seed": int(cfg.seed),
               **({"align": align} if align != "none" else {}),
               **({"validation": validation} if int(validation["folds"]) else {}),
@@ -436,10 +472,11 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
         shift.to_csv(out.dir / "domain_shift.csv", index=False, float_format="%.6g")
         if shared["max_shift_auc"] is not None:
             invariant = shared_groups_lmca(cfg, out, X, X_real, groups, shift, jobs, dict(train.config["lmca"]),
-                                           n_neighbors, E, E_real)
+                                           n_neighbors, E, E_real, shared_split_groups, dict(train.config))
             if invariant is not None:
                 by_split["lmca_invariant"] = invariant
-                scores["lmca_invariant"] = {a: np.mean(list(v.values()), axis=0) for a, v in invariant.items()}
+                scores["lmca_invariant"] = {a: np.mean(list(invariant[a].values()), axis=0) if a in invariant
+                                            else np.full(len(X_real), np.nan) for a in scored}
                 methods.append("lmca_invariant")
         if int(validation["folds"]):
             y_syn = {a: models[a]["y"].astype(bool) for a in scored}
