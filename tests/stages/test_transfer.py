@@ -12,6 +12,7 @@ import _evaluation_fakes as fakes  # noqa: E402
 
 from affordlearn import artifacts  # noqa: E402
 from affordlearn.errors import AffordlearnError  # noqa: E402
+from affordlearn.evaluation.splits import plan_affordance  # noqa: E402
 from affordlearn.stages import transfer  # noqa: E402
 
 
@@ -341,3 +342,54 @@ def test_transfer_bad_input(trained, tmp_path, monkeypatch):
     monkeypatch.setattr(extract, "run", lambda cfg: unlabelled)
     with pytest.raises(AffordlearnError, match="no affordance labels"):
         transfer.run(fakes.compose("transfer", outputs, [f"inputs.train={art.key}", f"captures={tmp_path}"]))
+
+
+def test_grouped_jobs_keep_every_object_on_one_side_with_trains_seeds():
+    objects = np.repeat([f"O{i:02d}" for i in range(20)], 4)  # 20 objects, 4 views each
+    y = np.isin(objects, [f"O{i:02d}" for i in range(0, 20, 2)])  # 10 positive objects
+    single = objects == "O01"  # an affordance only one object has cannot keep it on both sides
+    split_cfg = {"n_splits": 5, "train_fraction": 0.7, "cv_folds": 3, "group_by": None}
+    plan = plan_affordance(y, "pouring", seed=0, split_cfg=split_cfg, n_neighbors=3, groups=None)
+    jobs = [{"affordance": a, "split": s, "y": labels, "train": plan["train"][s], "fold": plan["fold"][s],
+             "seed": int(plan["seeds"][s])} for a, labels in (("pouring", y), ("stirring", single)) for s in range(5)]
+    # train's own capture-level plan splits an object's views
+    assert any(len(set(jobs[0]["train"][objects == o])) == 2 for o in np.unique(objects))
+    redrawn, untrainable = transfer.grouped_jobs(jobs, objects, "object", split_cfg, seed=0, n_neighbors=3)
+    assert untrainable == {"stirring": "not trainable: 1 positive object"}
+    assert [j["split"] for j in redrawn] == list(range(5)) and {j["affordance"] for j in redrawn} == {"pouring"}
+    for job, mine in zip(redrawn, jobs):
+        assert job["seed"] == mine["seed"] and job["y"] is mine["y"]
+        for o in np.unique(objects):
+            views = objects == o
+            assert len(set(job["train"][views])) == 1 and len(set(job["fold"][views])) == 1
+        assert (job["fold"][~job["train"]] == -1).all() and set(job["fold"][job["train"]]) == {0, 1, 2}
+        # 7 of the 10 objects of each class train
+        assert np.unique(objects[job["train"] & y]).size == 7 and np.unique(objects[job["train"] & ~y]).size == 7
+    # exactly train's plan with split.group_by=object
+    grouped = plan_affordance(y, "pouring", seed=0, split_cfg={**split_cfg, "group_by": "object"},
+                                       n_neighbors=3, groups=objects)
+    np.testing.assert_array_equal(np.stack([j["train"] for j in redrawn]), grouped["train"])
+    np.testing.assert_array_equal(np.stack([j["fold"] for j in redrawn]), grouped["fold"])
+
+
+def test_shared_groups_group_by_object_redraws_the_rows_splits(trained, tmp_path, monkeypatch):
+    outputs, _, art = trained
+    real = _real_features(outputs)
+    from affordlearn.stages import extract
+
+    monkeypatch.setattr(extract, "run", lambda cfg: real)
+    base = [f"inputs.train={art.key}", f"captures={tmp_path}", "n_jobs=1", "baselines=[]"]
+    runs = {g: transfer.run(fakes.compose("transfer", outputs, [*base, f"shared_groups.group_by={g}"]))
+            for g in ("object", "null")}
+    assert runs["object"].manifest["notes"]["shared_groups"]["group_by"] == "object"
+    assert runs["null"].manifest["notes"]["shared_groups"]["group_by"] is None
+    scores = {g: pd.read_csv(r.path / "scores.csv") for g, r in runs.items()}
+    invariant = {g: s.query("method == 'lmca_invariant'")["score"].to_numpy() for g, s in scores.items()}
+    assert not np.allclose(invariant["object"], invariant["null"])  # other splits, other models
+    # the main LMCA-R row is train's models either way
+    np.testing.assert_array_equal(*(s.query("method == 'lmca'")["score"].to_numpy() for s in scores.values()))
+    table = pd.read_csv(runs["object"].path / "transfer.csv").set_index("affordance")
+    assert table.loc["average", "lmca_invariant_auc"] > 0.85
+    with pytest.raises(AffordlearnError, match=r"labels.csv: shared_groups.group_by=shelf but the training captures "
+                                               r"have no such column"):
+        transfer.run(fakes.compose("transfer", outputs, [*base, "shared_groups.group_by=shelf"]))
