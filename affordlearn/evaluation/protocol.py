@@ -295,18 +295,25 @@ def lmca_refit_share(
     seed: int,
     score: str = "vote",
     balanced: bool = False,
+    relative: bool = False,
 ) -> np.ndarray:
     """LMCA-R fitted once on every row of X at (c, lambda); the vote share of ``X_new`` in its space.
 
     The scaler is fitted on X (all of the training data); ``model`` is the ``lmca`` config;
     ``score`` and ``balanced``: the k-NN vote (class-balanced or not) or the soft vote, as
-    :func:`lmca_vote_share` casts them.
+    :func:`lmca_vote_share` casts them. ``relative``: ``lam`` is a fraction of lam_max on the
+    standardised X at c (a choice made on train's grid from lam_max, resolved on the refit's
+    data as LMCACV's folds and refit resolve theirs); else lambda itself.
     """
-    from affordlearn.learn import LMCAClassifier
+    from affordlearn.learn import LMCAClassifier, lmca_lam_max
 
     y = np.asarray(y, dtype=bool)
     scaler = StandardScaler().fit(X)
+    X_std = scaler.transform(X)
+    if relative:
+        lam = float(lam) * lmca_lam_max(X_std, y.astype(int), c=float(c), n_components=int(model["n_components"]),
+                                        n_neighbors=int(model["n_neighbors"]))
     clf = LMCAClassifier(c=float(c), lam=float(lam), random_state=int(seed), **_lmca_kwargs(model))
-    clf.fit(scaler.transform(X), y.astype(int))
+    clf.fit(X_std, y.astype(int))
     return lmca_vote_share(X, y, X_new, np.asarray(clf.components_, dtype=float), scaler.mean_, scaler.scale_,
                            int(model["n_neighbors"]), balanced=balanced, score=score)

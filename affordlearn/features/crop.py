@@ -68,6 +68,8 @@ BACKGROUND_MARGIN_PX = 2
 
 #: How the crop's box is shaped (``features.crop_shape``).
 CROP_SHAPES = ("square", "box")
+#: What the crop keeps beyond the object's mask (``features.crop_background``).
+CROP_BACKGROUNDS = ("keep", "neutral")
 
 
 def object_crop(rgb: np.ndarray, mask: np.ndarray, pad: float = 0.1, background: str = "keep",
@@ -99,8 +101,8 @@ def object_crop(rgb: np.ndarray, mask: np.ndarray, pad: float = 0.1, background:
     rgb = np.asarray(rgb)
     if rgb.shape[:2] != np.shape(mask)[:2]:
         raise ValueError(f"image is {rgb.shape[:2]} but mask is {np.shape(mask)[:2]}")
-    if background not in ("keep", "neutral"):
-        raise ValueError(f"background must be keep or neutral, not {background!r}")
+    if background not in CROP_BACKGROUNDS:
+        raise ValueError(f"background must be one of {', '.join(CROP_BACKGROUNDS)}, not {background!r}")
     if shape not in CROP_SHAPES:
         raise ValueError(f"shape must be one of {', '.join(CROP_SHAPES)}, not {shape!r}")
     r0, r1, c0, c1 = padded_bbox(mask, pad, square=shape == "square")

@@ -35,7 +35,6 @@ from typing import Any
 import numpy as np
 import pandas as pd
 from omegaconf import DictConfig, OmegaConf
-from sklearn.preprocessing import StandardScaler
 
 from affordlearn import artifacts, files
 from affordlearn.errors import AffordlearnError
@@ -51,7 +50,6 @@ from affordlearn.evaluation.protocol import (
 from affordlearn.evaluation.splits import plan_affordance, split_seeds
 from affordlearn.evaluation.tables import render_latex, render_markdown
 from affordlearn.files import affordance_columns, binary_labels, load_cnn, load_features, read_groups
-from affordlearn.learn import lmca_lam_max
 from affordlearn.learn._path import lam_grid
 from affordlearn.learn._solver import principal_axes
 from affordlearn.parallel import parallel_map
@@ -94,23 +92,10 @@ def real_labels(labels: pd.DataFrame, trained: list[str], labels_path) -> tuple[
     return present, [a for a in trained if a not in available]
 
 
-def refit_lam(X: np.ndarray, y: np.ndarray, model: dict[str, Any], c: float, value: float, relative: bool) -> float:
-    """The lambda a refit on (X, y) uses for a chosen (c, value): ``value`` itself, or, for a choice made
-    on train's grid from lam_max (``relative``), that fraction of lam_max on the standardised X at c,
-    as LMCACV's folds and refit resolve their grid."""
-    if not relative:
-        return float(value)
-    X_std = StandardScaler().fit_transform(X)
-    lam_max = lmca_lam_max(X_std, np.asarray(y, dtype=int), c=float(c), n_components=int(model["n_components"]),
-                           n_neighbors=int(model["n_neighbors"]))
-    return float(value) * lam_max
-
-
 def _refit_share(X: np.ndarray, y: np.ndarray, X_new: np.ndarray, model: dict[str, Any],
                  choice: tuple[float, float, bool], seed: int, score: str, balanced: bool = False) -> np.ndarray:
     c, value, relative = choice
-    lam = refit_lam(X, y, model, c, value, relative)
-    return lmca_refit_share(X, y, X_new, model, c, lam, seed, score=score, balanced=balanced)
+    return lmca_refit_share(X, y, X_new, model, c, value, seed, score=score, balanced=balanced, relative=relative)
 
 
 def _validation_job(item: dict[str, Any], X: np.ndarray, X_val: np.ndarray, y: dict[str, np.ndarray],
@@ -225,7 +210,7 @@ def cv_chosen_params(model: dict[str, np.ndarray]) -> tuple[float, float, bool]:
     With train's grid from lam_max every split solves its own lambdas (fractions of its own lam_max),
     so no two splits share a lambda and the most frequent pair would be the first, the least
     regularised. The choice is then counted as (c, lambda / the split's lam_max at c), and returned
-    as that fraction (``relative``), for :func:`refit_lam` to resolve on the refit's data.
+    as that fraction (``relative``), for :func:`lmca_refit_share` to resolve on the refit's data.
     """
     ok = np.asarray(model["status"]).astype(str) == "ok"
     c = np.asarray(model["c"], float)[ok]

@@ -120,7 +120,7 @@ def test_neutral_background_paints_the_crop_beyond_the_mask_margin():
     from affordlearn.features.cnn import IMAGENET_MEAN
     np.testing.assert_allclose(np.array(NEUTRAL_RGB) / 255.0, IMAGENET_MEAN, atol=0.002)
     assert rgb[0, 0, 0] == 200  # the image itself is untouched
-    with pytest.raises(ValueError, match="keep or neutral"):
+    with pytest.raises(ValueError, match="background must be one of keep, neutral"):
         object_crop(rgb, mask, background="black")
 
 

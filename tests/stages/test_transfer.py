@@ -165,18 +165,23 @@ def test_cv_choice_on_the_grid_from_lam_max_is_a_fraction_of_each_split_s_lam_ma
     assert transfer.choice_text((0.1, 10.0, False)) == "0.1,10"
 
 
-def test_refit_lam_resolves_a_fraction_on_the_refit_data():
+def test_refit_share_resolves_a_fraction_of_lam_max_on_the_refit_data():
     from sklearn.preprocessing import StandardScaler
 
+    from affordlearn.evaluation.protocol import lmca_refit_share
     from affordlearn.learn import lmca_lam_max
 
     rng = np.random.default_rng(0)
     X = rng.normal(size=(60, 8)) * np.arange(1, 9)
-    y = (X[:, 0] + rng.normal(size=60) > 0).astype(int)
-    model = {"n_components": 2, "n_neighbors": 3}
-    expected = 0.05 * lmca_lam_max(StandardScaler().fit_transform(X), y, c=0.1, n_components=2, n_neighbors=3)
-    assert transfer.refit_lam(X, y, model, 0.1, 0.05, True) == pytest.approx(expected, rel=1e-12)
-    assert transfer.refit_lam(X, y, model, 0.1, 7.5, False) == 7.5
+    y = (X[:, 0] + rng.normal(size=60) > 0).astype(bool)
+    X_new = rng.normal(size=(10, 8)) * np.arange(1, 9)
+    model = {"n_components": 2, "n_neighbors": 3, "max_iter": 60, "tol": 1e-5}
+    lam_max = lmca_lam_max(StandardScaler().fit_transform(X), y.astype(int), c=0.1, n_components=2, n_neighbors=3)
+    relative = lmca_refit_share(X, y, X_new, model, 0.1, 0.05, seed=0, score="soft", relative=True)
+    absolute = lmca_refit_share(X, y, X_new, model, 0.1, 0.05 * lam_max, seed=0, score="soft")
+    np.testing.assert_array_equal(relative, absolute)
+    # a fraction taken as lambda itself is a far weaker penalty: another map, other scores
+    assert not np.allclose(lmca_refit_share(X, y, X_new, model, 0.1, 0.05, seed=0, score="soft"), absolute)
 
 
 def test_real_validated_lmca_on_a_model_trained_with_the_grid_from_lam_max(tmp_path_factory, tmp_path, monkeypatch):
