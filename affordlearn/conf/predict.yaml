@@ -11,3 +11,5 @@ threshold: 0.5           # an affordance is predicted when its mean kNN vote sha
 lmca_score: vote         # vote: each split's k-NN vote share (the paper's classifier); soft: every training capture
                          # votes with exp(-d^2) in the split's learnt space, the classes' weights averaged over their
                          # sizes, as transfer's lmca_score=soft: a continuous score to rank captures by
+align: none              # moments: before any model sees them, each column of the new captures' features is moved to
+                         # the training captures' mean and SD (label-free, as transfer's align; needs >= 2 captures)

@@ -1,6 +1,7 @@
 """What predict and transfer share: new captures featurised exactly as a train artifact's training
 captures were (same segment and features config, the same codebooks and material model through
-``features.reuse_models_from``), and the mean vote of the artifact's split models on them.
+``features.reuse_models_from``), optionally moved to the training captures' moments (``align``),
+and the mean vote of the artifact's split models on them.
 """
 
 from __future__ import annotations
@@ -12,8 +13,26 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf, open_dict
 
 from affordlearn import artifacts
+from affordlearn.errors import AffordlearnError
 from affordlearn.evaluation.protocol import lmca_vote_share
+from affordlearn.evaluation.transfer import ALIGNMENTS, match_moments
 from affordlearn.stages._common import CONF_DIR
+
+
+def check_align(align: str, n_new: int | None = None) -> None:
+    """``align`` is one of :data:`ALIGNMENTS`; ``moments`` needs at least two new captures to measure theirs."""
+    if align not in ALIGNMENTS:
+        raise AffordlearnError(f"align={align}: expected {' or '.join(ALIGNMENTS)}")
+    if align == "moments" and n_new is not None and n_new < 2:
+        raise AffordlearnError(f"align=moments: {n_new} new capture(s); their columns' mean and standard deviation "
+                               "need at least 2 (align=none scores a single capture)")
+
+
+def aligned(X_new: np.ndarray | None, X_reference: np.ndarray | None, align: str) -> np.ndarray | None:
+    """The new captures' features as the models see them (``align``: none, or moments: :func:`match_moments`)."""
+    if align == "none" or X_new is None or X_reference is None:
+        return X_new
+    return match_moments(X_new, X_reference)
 
 
 def trained_features(cfg: DictConfig, train: artifacts.Artifact) -> artifacts.Artifact:

@@ -7,7 +7,10 @@ same codebooks and material model. Every trained split then votes: the new captu
 standardised with that split's scaler, projected by its L, and its k nearest training captures
 vote. The vote share is the mean over splits; an affordance is predicted when it reaches
 ``threshold``. ``lmca_score=soft`` replaces each split's k-NN vote by its soft vote (every
-training capture votes with exp(-d^2), class-balanced), as transfer scores LMCA-R.
+training capture votes with exp(-d^2), class-balanced), as transfer scores LMCA-R. ``align=moments``
+first moves each column of the new captures' features to the training captures' mean and standard
+deviation (label-free, as transfer's ``align``; it assumes the new folder's mix of objects is like
+the training one).
 
 Writes ``predictions.csv`` (capture, affordance, vote_share, predicted, n_models),
 ``affordances.csv`` (one row per capture: its predicted affordances and every vote share) and
@@ -28,7 +31,7 @@ from affordlearn import artifacts, files
 from affordlearn.errors import AffordlearnError
 from affordlearn.evaluation.protocol import LMCA_SCORES
 from affordlearn.stages._common import hydra_stage
-from affordlearn.stages._new_captures import extract_config, predict_affordances, trained_features
+from affordlearn.stages._new_captures import aligned, check_align, extract_config, predict_affordances, trained_features
 
 log = logging.getLogger("affordlearn.predict")
 
@@ -53,6 +56,8 @@ def resolve_model(cfg: DictConfig) -> artifacts.Artifact:
 def run(cfg: DictConfig) -> artifacts.Artifact:
     if not cfg.get("captures"):
         raise AffordlearnError("predict needs captures=<folder of new captures>")
+    align = str(cfg.get("align", "none"))
+    check_align(align)  # before extract: a wrong value costs nothing
     train = resolve_model(cfg)
     features = trained_features(cfg, train)
     X_train, train_captures, columns, _ = files.load_features(features)
@@ -67,6 +72,8 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
     score = str(cfg.get("lmca_score", "vote"))
     if score not in LMCA_SCORES:
         raise AffordlearnError(f"lmca_score={score}: expected {' or '.join(LMCA_SCORES)}")
+    check_align(align, int(new_captures.size))
+    X_new = aligned(X_new, X_train, align)
     affordances = list(train.config.get("affordances", []))
 
     def build(out: artifacts.Staging) -> None:
@@ -97,10 +104,14 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
                 else "soft vote share (every training capture votes with exp(-d^2), class-balanced)")
         out.note("method", f"mean over trained splits of the {vote} in each split's LMCA-R space; "
                  f"predicted when >= {threshold}")
+        if align != "none":
+            out.note("align", f"{align}: every column of the new captures' features moved to the training captures' "
+                     "mean and standard deviation (no labels used) before any model saw them")
         for capture, info in per_capture.items():
             log.info("predict: %s affords %s", capture, ", ".join(info["affordances"]) or "nothing")
 
-    return artifacts.produce(cfg, "predict", config={"threshold": threshold, "lmca_score": score},
+    return artifacts.produce(cfg, "predict", config={"threshold": threshold, "lmca_score": score,
+                                                     **({"align": align} if align != "none" else {})},
                              inputs={"train": train, "features": new}, build=build)
 
 

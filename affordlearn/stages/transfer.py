@@ -55,7 +55,7 @@ from affordlearn.learn._solver import principal_axes
 from affordlearn.parallel import parallel_map
 from affordlearn.stages._analysis import save_figure
 from affordlearn.stages._common import hydra_stage
-from affordlearn.stages._new_captures import extract_config, split_vote_shares, trained_features
+from affordlearn.stages._new_captures import aligned, check_align, extract_config, split_vote_shares, trained_features
 
 log = logging.getLogger("affordlearn.transfer")
 
@@ -250,8 +250,7 @@ def check_validation(cfg: DictConfig) -> None:
     unknown = sorted(set(str(b) for b in cfg.baselines) - set(BASELINES))
     if unknown:
         raise AffordlearnError(f"baselines={list(cfg.baselines)}: choose from {', '.join(BASELINES)} (or [])")
-    if cfg.align not in tr.ALIGNMENTS:
-        raise AffordlearnError(f"align={cfg.align}: expected {' or '.join(tr.ALIGNMENTS)}")
+    check_align(str(cfg.align))
     max_auc = cfg.shared_groups.max_shift_auc
     if max_auc is not None and (isinstance(max_auc, bool) or not isinstance(max_auc, (int, float))
                                 or not 0.5 <= float(max_auc) <= 1.0):
@@ -333,13 +332,6 @@ def validated_lmca(cfg: DictConfig, out: artifacts.Staging, X: np.ndarray, X_rea
     out.note("validation", "LMCA-R, real-validated: refitted on all synthetic data; groups left out and (c, lambda) "
              f"chosen by mean ROC AUC on the other {int(vcfg.folds) - 1} fold(s) of real objects (validation.csv)")
     return scores
-
-
-def aligned(X_new: np.ndarray | None, X_reference: np.ndarray | None, align: str) -> np.ndarray | None:
-    """The new captures' features as the models see them (``align``: none, or moments: :func:`tr.match_moments`)."""
-    if align == "none" or X_new is None or X_reference is None:
-        return X_new
-    return tr.match_moments(X_new, X_reference)
 
 
 def run(cfg: DictConfig) -> artifacts.Artifact:

@@ -111,6 +111,47 @@ def test_predict_votes_with_every_split(trained, tmp_path, monkeypatch):
         predict.run(fakes.compose("predict", outputs, [f"model={art.key}", f"captures={captures}", "lmca_score=knn"]))
 
 
+def test_predict_align_moments_undoes_a_new_cameras_gain_and_offset(trained, tmp_path, monkeypatch):
+    outputs, _, art = trained
+    new = _new_features(outputs, list(range(24)))  # one fresh view of every object: the training mix
+    with np.load(new.path / "features.npz") as npz:
+        arrays = dict(npz)
+    gain = np.linspace(0.5, 3.0, arrays["X"].shape[1])
+
+    def build(out):  # the same captures through a camera with another gain and offset per column
+        np.savez(out.dir / "features.npz", **{**arrays, "X": arrays["X"] * gain + 10.0})
+        (out.dir / "labels.csv").write_bytes((new.path / "labels.csv").read_bytes())
+
+    shifted = artifacts.produce({"outputs_root": str(outputs)}, "features", config={"new": "shifted"}, build=build)
+    from affordlearn.stages import extract
+
+    captures = tmp_path / "captures"
+    captures.mkdir()
+    runs = {}
+    for name, folder in (("new", new), ("shifted", shifted)):
+        monkeypatch.setattr(extract, "run", lambda cfg, folder=folder: folder)
+        for align in ("none", "moments"):
+            runs[name, align] = predict.run(fakes.compose("predict", outputs, [f"model={art.key}", f"captures={captures}",
+                                                                             "lmca_score=soft", f"align={align}"]))
+    share = {k: pd.read_csv(r.path / "predictions.csv")["vote_share"].to_numpy() for k, r in runs.items()}
+    # unaligned, the shifted camera moves every score; aligned, both folders score alike
+    assert np.abs(share["shifted", "none"] - share["new", "none"]).max() > 0.2
+    np.testing.assert_allclose(share["shifted", "moments"], share["new", "moments"], atol=1e-6)
+    # on captures like the training ones, aligning changes little: the same calls on the known objects
+    calls = {k: json.loads((r.path / "predictions.json").read_text()) for k, r in runs.items()}
+    agree = np.mean([calls["new", "none"][c]["affordances"] == calls["new", "moments"][c]["affordances"]
+                     for c in calls["new", "none"]])
+    assert agree >= 0.9
+    assert "align" in runs["new", "moments"].manifest["notes"] and "align" not in runs["new", "none"].manifest["notes"]
+    assert runs["new", "moments"].key != runs["new", "none"].key
+    with pytest.raises(AffordlearnError, match="align=mean: expected none or moments"):
+        predict.run(fakes.compose("predict", outputs, [f"model={art.key}", f"captures={captures}", "align=mean"]))
+    one = _new_features(outputs, [0])
+    monkeypatch.setattr(extract, "run", lambda cfg: one)
+    with pytest.raises(AffordlearnError, match=r"align=moments: 1 new capture\(s\); .* need at least 2"):
+        predict.run(fakes.compose("predict", outputs, [f"model={art.key}", f"captures={captures}", "align=moments"]))
+
+
 def test_predict_bad_input(trained, tmp_path):
     outputs, _, art = trained
     with pytest.raises(AffordlearnError, match="captures="):
