@@ -194,6 +194,17 @@ def read_labels(features) -> tuple[pd.DataFrame, list[str]]:
     return labels, affordance_columns(labels)
 
 
+def group_column(labels: pd.DataFrame, group_by: str | None, labels_path: Path, key: str) -> np.ndarray | None:
+    """The group of every capture: labels.csv's ``group_by`` column as text (``key``: the config key
+    that named it, for the message), or None when ``group_by`` is null, "" or "capture" (each capture
+    its own group)."""
+    if group_by in (None, "", "capture"):
+        return None
+    if group_by not in labels.columns:
+        raise AffordlearnError(f"{labels_path}: {key}={group_by} but the training captures have no such column")
+    return labels[group_by].astype(str).to_numpy()
+
+
 def binary_labels(labels: pd.DataFrame, affordance: str, labels_path: Path) -> np.ndarray:
     """One affordance's label column as booleans; anything but 0/1 is an error naming the file."""
     values = pd.to_numeric(labels[affordance], errors="coerce").to_numpy()

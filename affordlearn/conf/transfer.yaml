@@ -26,7 +26,7 @@ baselines: [knn, svm, cnn_svm]   # the baselines scored beside LMCA-R (fitted on
 shared_groups:           # LMCA-R, shared groups (an extra row): the feature groups synthetic and real captures
   max_shift_auc: 0.8     # share, i.e. whose synthetic-vs-real AUC (domain_shift.csv, no labels) is at most this on
                          # every fold layout (auc_max);
-                         # LMCA-R cross-validated on them over the same splits as train; null: off
+                         # LMCA-R cross-validated on them over 25 splits (drawn as group_by says); null: off
   cnn_components: 16     # and the first this many principal components of the CNN embedding (CNN-SVM's input,
                          # axes fitted on each split's synthetic training captures) as further columns; 0: off
   group_by: object       # the row's 25 splits and CV folds keep every view of a synthetic object on one side (train's

@@ -49,15 +49,6 @@ def selected_affordances(cfg: DictConfig, labels: pd.DataFrame, labels_path: Pat
     return [str(chosen)]
 
 
-def split_groups(cfg: DictConfig, labels: pd.DataFrame, labels_path: Path) -> np.ndarray | None:
-    group_by = cfg.split.get("group_by")
-    if group_by in (None, "", "capture"):
-        return None
-    if group_by not in labels.columns:
-        raise AffordlearnError(f"{labels_path}: split.group_by={group_by} but there is no such column")
-    return labels[group_by].astype(str).to_numpy()
-
-
 def _train_job(item: dict[str, Any], X: np.ndarray, model: dict[str, Any]) -> dict[str, Any]:
     started, cpu = time.perf_counter(), time.process_time()
     result = train_lmca_split(X, item["y"], item["train"], item["fold"], model, item["seed"])
@@ -73,7 +64,7 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
     X, captures, columns, labels = files.load_features(features)
     labels_path = features.path / "labels.csv"
     affordances = selected_affordances(cfg, labels, labels_path)
-    groups = split_groups(cfg, labels, labels_path)
+    groups = files.group_column(labels, cfg.split.get("group_by"), labels_path, "split.group_by")
     model = OmegaConf.to_container(cfg.lmca, resolve=True)
     split_cfg = OmegaConf.to_container(cfg.split, resolve=True)
     config = {"lmca": model, "split": split_cfg, "seed": int(cfg.seed), "affordances": affordances}

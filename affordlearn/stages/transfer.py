@@ -356,12 +356,9 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
     n_layouts = int(cfg.domain_shift_layouts)
     validation = OmegaConf.to_container(cfg.validation, resolve=True)
     shared = OmegaConf.to_container(cfg.shared_groups, resolve=True)
-    shared_split_groups = None
-    if shared["max_shift_auc"] is not None and shared["group_by"] is not None:
-        if shared["group_by"] not in labels.columns:
-            raise AffordlearnError(f"{features.path / 'labels.csv'}: shared_groups.group_by={shared['group_by']} "
-                                   "but the training captures have no such column")
-        shared_split_groups = labels[shared["group_by"]].astype(str).to_numpy()
+    shared_split_groups = (None if shared["max_shift_auc"] is None else
+                           files.group_column(labels, shared["group_by"], features.path / "labels.csv",
+                                              "shared_groups.group_by"))
     config = {"threshold": threshold, "vote": str(cfg.vote), "lmca_score": str(cfg.lmca_score), "evaluate": params, "baselines": [str(b) for b in cfg.baselines], "domain_shift_folds": n_folds, "domain_shift_layouts": n_layouts, "seed": int(cfg.seed),
               **({"align": align} if align != "none" else {}),
               **({"validation": validation} if int(validation["folds"]) else {}),
