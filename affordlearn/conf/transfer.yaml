@@ -28,7 +28,10 @@ shared_groups:           # LMCA-R, shared groups (an extra row): the feature gro
                          # every fold layout (auc_max);
                          # LMCA-R cross-validated on them over 25 splits (drawn as group_by says); null: off
   cnn_components: 16     # and the first this many principal components of the CNN embedding (CNN-SVM's input,
-                         # axes fitted on each split's synthetic training captures) as further columns; 0: off
+                         # axes fitted as cnn_axes says) as further columns; 0: off
+  cnn_axes: synthetic    # synthetic: the axes are fitted on each split's synthetic training captures (CNN-SVM's PCA);
+                         # pooled: on those and the real captures, each domain centred on its own mean (the real
+                         # captures' embeddings enter the axes, never their labels)
   group_by: object       # the row's 25 splits and CV folds keep every view of a synthetic object on one side (train's
                          # plan redrawn as with split.group_by=object, same seeds), so c and lambda are chosen on
                          # objects the folds did not train on, as the real ones are; null: train's own splits

@@ -110,27 +110,41 @@ def _validation_job(item: dict[str, Any], X: np.ndarray, X_val: np.ndarray, y: d
     return tr.mean_validation_auc(share, y_val, np.ones(X_val.shape[0], bool), objects_val)
 
 
+#: Where the shared-groups row's CNN axes come from (``shared_groups.cnn_axes``).
+CNN_AXES = ("synthetic", "pooled")
+
+
 def with_cnn_components(X: np.ndarray, X_new: np.ndarray, E: np.ndarray | None, E_new: np.ndarray | None,
-                        train: np.ndarray, n_components: int) -> tuple[np.ndarray, np.ndarray]:
+                        train: np.ndarray, n_components: int, axes: str = "synthetic") -> tuple[np.ndarray, np.ndarray]:
     """X and X_new with the first ``n_components`` principal components of the CNN embedding appended.
 
-    The axes are fitted on the training rows ``train`` of E only, as CNN-SVM's PCA is; nothing of
-    the new captures enters them. ``n_components = 0`` (or no embedding) leaves X and X_new alone.
+    ``axes="synthetic"``: the axes are fitted on the training rows ``train`` of E only, as CNN-SVM's
+    PCA is; nothing of the new captures enters them. ``axes="pooled"``: each domain (E's training
+    rows, and E_new) is centred on its own mean and the axes are fitted on both together, so they
+    are the directions along which captures vary within either domain rather than within the
+    synthetic one alone; each domain is projected about its own mean. It uses the new captures'
+    embeddings, never their labels. ``n_components = 0`` (or no embedding) leaves X and X_new alone.
     """
     if not n_components or E is None or E_new is None:
         return X, X_new
-    mean, axes, _ = principal_axes(E[train], n_components)
-    return np.hstack([X, (E - mean) @ axes.T]), np.hstack([X_new, (E_new - mean) @ axes.T])
+    if axes not in CNN_AXES:
+        raise ValueError(f"axes must be one of {', '.join(CNN_AXES)}, not {axes!r}")
+    if axes == "synthetic":
+        mean, components, _ = principal_axes(E[train], n_components)
+        return np.hstack([X, (E - mean) @ components.T]), np.hstack([X_new, (E_new - mean) @ components.T])
+    mean, mean_new = E[train].mean(axis=0), E_new.mean(axis=0)
+    _, components, _ = principal_axes(np.vstack([E[train] - mean, E_new - mean_new]), n_components)
+    return np.hstack([X, (E - mean) @ components.T]), np.hstack([X_new, (E_new - mean_new) @ components.T])
 
 
 def _shared_groups_job(item: dict[str, Any], X: np.ndarray, X_new: np.ndarray, keep: np.ndarray,
                        model: dict[str, Any], n_neighbors: int, balanced: bool, score: str,
-                       E: np.ndarray | None, E_new: np.ndarray | None, n_cnn: int) -> np.ndarray:
+                       E: np.ndarray | None, E_new: np.ndarray | None, n_cnn: int, cnn_axes: str = "synthetic") -> np.ndarray:
     """One (affordance, split): LMCA-R cross-validated and fitted on the split's training captures using only
     the ``keep`` columns (and ``n_cnn`` CNN components, :func:`with_cnn_components`), exactly as train does on
     all of them; the new captures' vote share (``score``: k-NN or soft vote)."""
     train = item["train"]
-    X_keep, X_new_keep = with_cnn_components(X[:, keep], X_new[:, keep], E, E_new, train, n_cnn)
+    X_keep, X_new_keep = with_cnn_components(X[:, keep], X_new[:, keep], E, E_new, train, n_cnn, cnn_axes)
     res = train_lmca_split(X_keep, item["y"], train, item["fold"], model, item["seed"])
     return lmca_vote_share(X_keep[train], item["y"][train], X_new_keep, res["L"], res["scaler_mean"],
                            res["scaler_scale"], n_neighbors, balanced=balanced, score=score)
@@ -191,13 +205,13 @@ def shared_groups_lmca(cfg: DictConfig, out: artifacts.Staging, X: np.ndarray, X
         n_cnn = 0
     shares = parallel_map(partial(_shared_groups_job, X=X, X_new=X_real, keep=keep, model=lmca, n_neighbors=n_neighbors,
                                   balanced=cfg.vote == "balanced", score=str(cfg.lmca_score), E=E, E_new=E_real,
-                                  n_cnn=n_cnn),
+                                  n_cnn=n_cnn, cnn_axes=str(cfg.shared_groups.cnn_axes)),
                           jobs, n_jobs=int(cfg.n_jobs), desc="transfer LMCA-R on shared groups (affordance x split)")
     scores: dict[str, dict[int, np.ndarray]] = {}
     for job, share in zip(jobs, shares):
         scores.setdefault(job["affordance"], {})[job["split"]] = share
     out.note("shared_groups", {"max_shift_auc": max_auc, "groups": names, "columns": int(keep.sum()),
-                               "cnn_components": n_cnn, "group_by": None if group_by is None else str(group_by)})
+                               "cnn_components": n_cnn, "cnn_axes": str(cfg.shared_groups.cnn_axes), "group_by": None if group_by is None else str(group_by)})
     log.info("transfer: LMCA-R on the %d groups synthetic and real captures share (AUC <= %g): %s%s",
              len(names), max_auc, ", ".join(names), f", + {n_cnn} CNN components" if n_cnn else "")
     return scores
@@ -247,6 +261,8 @@ def check_validation(cfg: DictConfig) -> None:
     n_cnn = cfg.shared_groups.cnn_components
     if isinstance(n_cnn, bool) or not isinstance(n_cnn, int) or n_cnn < 0:
         raise AffordlearnError(f"shared_groups.cnn_components={n_cnn}: expected an integer >= 0 (0: off)")
+    if cfg.shared_groups.get("cnn_axes", "synthetic") not in CNN_AXES:
+        raise AffordlearnError(f"shared_groups.cnn_axes={cfg.shared_groups.cnn_axes}: expected {' or '.join(CNN_AXES)}")
     unknown = sorted(set(str(b) for b in cfg.baselines) - set(BASELINES))
     if unknown:
         raise AffordlearnError(f"baselines={list(cfg.baselines)}: choose from {', '.join(BASELINES)} (or [])")
