@@ -261,7 +261,7 @@ def check_validation(cfg: DictConfig) -> None:
     n_cnn = cfg.shared_groups.cnn_components
     if isinstance(n_cnn, bool) or not isinstance(n_cnn, int) or n_cnn < 0:
         raise AffordlearnError(f"shared_groups.cnn_components={n_cnn}: expected an integer >= 0 (0: off)")
-    if cfg.shared_groups.get("cnn_axes", "synthetic") not in CNN_AXES:
+    if cfg.shared_groups.cnn_axes not in CNN_AXES:
         raise AffordlearnError(f"shared_groups.cnn_axes={cfg.shared_groups.cnn_axes}: expected {' or '.join(CNN_AXES)}")
     unknown = sorted(set(str(b) for b in cfg.baselines) - set(BASELINES))
     if unknown:

@@ -262,6 +262,15 @@ def test_shared_groups_take_cnn_components_fitted_on_the_training_split(trained,
     assert (pd.read_csv(with_cnn.path / "scores.csv").query("method == 'lmca'")["score"].to_numpy()
             == pd.read_csv(without.path / "scores.csv").query("method == 'lmca'")["score"].to_numpy()).all()
     assert pd.read_csv(with_cnn.path / "transfer.csv").set_index("affordance").loc["average", "lmca_invariant_auc"] > 0.85
+    # pooled axes (fitted on the real captures' embeddings too) change the shared-groups row only
+    pooled = transfer.run(fakes.compose("transfer", outputs, [*base, "shared_groups.cnn_components=4",
+                                                              "shared_groups.cnn_axes=pooled"]))
+    assert pooled.manifest["notes"]["shared_groups"]["cnn_axes"] == "pooled"
+    assert with_cnn.manifest["notes"]["shared_groups"]["cnn_axes"] == "synthetic"
+    c = pd.read_csv(pooled.path / "scores.csv")
+    assert not np.allclose(c.query("method == 'lmca_invariant'")["score"].to_numpy(), a)
+    assert (c.query("method == 'lmca'")["score"].to_numpy()
+            == pd.read_csv(with_cnn.path / "scores.csv").query("method == 'lmca'")["score"].to_numpy()).all()
 
 
 def test_align_moments_undoes_a_real_cameras_gain_and_offset_before_any_model(trained, tmp_path, monkeypatch):
@@ -331,6 +340,38 @@ def test_cnn_components_are_fitted_on_the_training_rows_only():
     assert same[0] is X and same[1] is X_new
 
 
+def test_pooled_cnn_axes_are_the_directions_either_domain_varies_along():
+    rng = np.random.default_rng(1)
+    X, X_new = rng.normal(size=(40, 2)), rng.normal(size=(30, 2))
+    train = np.arange(40) < 30
+    basis = np.eye(5)
+    # synthetic captures vary along e0 (sd 3), real ones along e1 (sd 5) about another mean
+    E = 2.0 + 3.0 * rng.normal(size=(40, 1)) * basis[0]
+    E_new = -7.0 + 5.0 * rng.normal(size=(30, 1)) * basis[1]
+    _, synthetic = transfer.with_cnn_components(X, X_new, E, E_new, train, 1)
+    A, A_new = transfer.with_cnn_components(X, X_new, E, E_new, train, 1, axes="pooled")
+    # the synthetic axis is e0, along which the real captures do not vary at all
+    assert np.ptp(synthetic[:, 2]) < 1e-9
+    # pooled, the first axis is e1 (the larger spread of the two domains'), each domain about its own mean
+    np.testing.assert_allclose(np.abs(A_new[:, 2]), np.abs(E_new[:, 1] - E_new[:, 1].mean()), atol=1e-9)
+    np.testing.assert_allclose(A[:, 2], 0.0, atol=1e-9)
+    np.testing.assert_array_equal(A[:, :2], X)
+    np.testing.assert_array_equal(A_new[:, :2], X_new)
+    # with two axes both directions are kept, and the synthetic columns are centred on the training rows
+    B, B_new = transfer.with_cnn_components(X, X_new, E, E_new, train, 2, axes="pooled")
+    np.testing.assert_allclose(B[train, 2:].mean(0), 0.0, atol=1e-9)
+    np.testing.assert_allclose(B_new[:, 2:].mean(0), 0.0, atol=1e-9)
+    assert np.ptp(B[:, 2:], axis=0).max() > 1.0 and np.ptp(B_new[:, 2:], axis=0).max() > 1.0
+    # a constant offset of either domain's embedding moves nothing; rows outside train never enter the axes
+    E_off = E.copy()
+    E_off[~train] += 50.0
+    C, C_new = transfer.with_cnn_components(X, X_new, E_off + 4.0, E_new - 9.0, train, 2, axes="pooled")
+    np.testing.assert_allclose(C[train], B[train], atol=1e-9)
+    np.testing.assert_allclose(C_new, B_new, atol=1e-9)
+    with pytest.raises(ValueError, match="axes must be one of synthetic, pooled"):
+        transfer.with_cnn_components(X, X_new, E, E_new, train, 1, axes="real")
+
+
 def test_transfer_bad_input(trained, tmp_path, monkeypatch):
     outputs, _, art = trained
     with pytest.raises(AffordlearnError, match="captures="):
@@ -338,7 +379,8 @@ def test_transfer_bad_input(trained, tmp_path, monkeypatch):
     for bad, key in (("vote=majority", "vote="), ("baselines=[lda]", "baselines="),
                      ("shared_groups.max_shift_auc=2", "shared_groups.max_shift_auc"),
                      ("lmca_score=hard", "lmca_score="), ("shared_groups.cnn_components=-1", "cnn_components"),
-                     ("shared_groups.cnn_components=two", "cnn_components"), ("align=coral", "align=")):
+                     ("shared_groups.cnn_components=two", "cnn_components"), ("align=coral", "align="),
+                     ("shared_groups.cnn_axes=real", "shared_groups.cnn_axes")):
         with pytest.raises(AffordlearnError, match=key):
             transfer.run(fakes.compose("transfer", outputs, [f"inputs.train={art.key}", f"captures={tmp_path}", bad]))
     unlabelled = _real_features(outputs, labelled=False)
