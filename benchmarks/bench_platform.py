@@ -24,10 +24,10 @@ from affordlearn.stages._common import CONF_DIR
 from affordlearn.stages.segment import segment_kwargs
 from affordlearn.synth.catalogue import CATALOGUE, build_parts, sample_instance
 from affordlearn.synth.noise import KinectParams, to_millimetres
-from affordlearn.synth.render import Intrinsics, ViewRanges, render, sample_view
+from affordlearn.synth.render import PinholeCamera, ViewRanges, render, sample_view
 
 
-def platform_scene(k: int, intr: Intrinsics, seed: int = 0, platform: bool = True) -> dict:
+def platform_scene(k: int, intr: PinholeCamera, seed: int = 0, platform: bool = True) -> dict:
     """Capture ``k`` of the raised-platform scenes: colour, depth (mm) and the true mask
     (``platform=False``: the same object and view on the bare table)."""
     rng = np.random.default_rng(np.random.SeedSequence([seed, 73, k]))
@@ -41,9 +41,9 @@ def platform_scene(k: int, intr: Intrinsics, seed: int = 0, platform: bool = Tru
             "platform": view.platform}
 
 
-def camera(width: int) -> tuple[Intrinsics, dict]:
+def camera(width: int) -> tuple[PinholeCamera, dict]:
     s = width / 640
-    intr = Intrinsics(width, int(480 * s), 570.3 * s, 570.3 * s, 319.5 * s, 239.5 * s)
+    intr = PinholeCamera(width, int(480 * s), 570.3 * s, 570.3 * s, 319.5 * s, 239.5 * s)
     k = {"fx": intr.fx, "fy": intr.fy, "cx": intr.cx, "cy": intr.cy, "depth_scale": 1000.0, "depth_max_m": 2.0}
     return intr, k
 

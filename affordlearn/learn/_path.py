@@ -181,13 +181,29 @@ def fitted_classifier(components, X_train, y_train_index, classes, n_neighbors):
 
 
 def _score_path(X_train, y_train, X_test, y_test, c, lams, n_components, n_neighbors,
-                max_iter, tol, classes, scorer, impostors):
-    """Scores and kept shares of one fold's warm-started path over `lams` (ascending) at `c`."""
+                max_iter, tol, classes, scorer, impostors, lam_max=None):
+    """Scores and kept shares of one fold's warm-started path over `lams` (ascending) at `c`.
+
+    ``lam_max`` (the full data's lam_max at `c`): `lams` are the full data's penalties, solved at
+    the fold's own scale, ``lams * fold_lam_max / lam_max``, with the fold's lam_max computed on
+    the triplet problem the path solves (built once per fold and c). None: `lams` as given.
+
+    Why the fold's scale: the objective sums over triplets, so lam_max grows with N (on
+    breast_cancer from 2 900 at N = 100 to 9 600 at N = 569): one absolute lambda is a stronger
+    penalty on a fold's 80 % than on all the data, and the refit would be denser than the solution
+    the folds chose. The grid is therefore a set of fractions of lam_max, solved in each fold as
+    fractions of the fold's lam_max and refitted as fractions of the full data's (``lams_``,
+    ``best_lam_``), as Lasso's data-normalised loss lets one alpha carry. A given ``lams`` is taken
+    as it is, in folds and refit.
+    """
     with single_blas_thread():
         X_sorted, y_sorted = sort_by_class(X_train, y_train)
         problem = TripletProblem(X_sorted, y_sorted, n_neighbors,
                                  resolve_impostors(impostors, X_sorted.shape[0]))
         direction = pca_components(X_sorted, n_components)
+        if lam_max is not None:
+            fold_max = lam_max_at_start(X_sorted, problem, direction, c=c)
+            lams = lams * (fold_max / lam_max if lam_max > 0 else 1.0)
         start = cold_start(X_sorted, problem, direction, c=c, lam=lams[0])
         path = solve_path(X_sorted, problem, start, c=c, lams=lams, max_iter=max_iter, tol=tol,
                           cold=True)
@@ -216,7 +232,7 @@ class LMCACV(TransformerMixin, ClassifierMixin, BaseEstimator):
     smallest lambda that zeroes every column at the start, computed on all the
     data, as LassoCV's ``alpha_max``) to ``eps * lam_max(c)``, unless ``lams`` is
     given. The objective sums over triplets, so lam_max grows with N; each fold
-    solves the same fractions of its own lam_max (``_fold_lams``), so that the
+    solves the same fractions of its own lam_max (``_score_path``), so that the
     refit on all the data is as sparse as the solution the folds chose. In every
     fold the target neighbours and the PCA start are computed
     once, the penalties of each ``c`` are solved as one warm-started path
@@ -404,7 +420,6 @@ class LMCACV(TransformerMixin, ClassifierMixin, BaseEstimator):
                     f"{self.n_neighbors + 1}: use fewer folds or more samples"
                 )
         self.lam_max_, self.lams_ = self._grid(X, y_index, cs, n_components)
-        fold_lams = [self._fold_lams(X[train], y_index[train], cs, n_components) for train, _ in folds]
         scorer = None if self.scoring is None else check_scoring(self, self.scoring)
         budget = self.max_iter if self.cv_max_iter is None else self.cv_max_iter
         order = np.argsort(self.lams_, axis=1, kind="stable")
@@ -413,8 +428,9 @@ class LMCACV(TransformerMixin, ClassifierMixin, BaseEstimator):
             delayed(_score_path)(
                 X[folds[number][0]], y_index[folds[number][0]],
                 X[folds[number][1]], y_index[folds[number][1]],
-                float(cs[c_index]), fold_lams[number][c_index, order[c_index]], n_components,
+                float(cs[c_index]), self.lams_[c_index, order[c_index]], n_components,
                 self.n_neighbors, budget, self.tol, classes, scorer, self.impostors,
+                lam_max=None if self.lams is not None else float(self.lam_max_[c_index]),
             )
             for number, c_index in jobs
         )
@@ -474,23 +490,6 @@ class LMCACV(TransformerMixin, ClassifierMixin, BaseEstimator):
         if kept >= REFIT_MIN_KEPT_RATIO * self.cv_results_["mean_kept_share"][best] or lam_index + 1 >= grid_shape[1]:
             return None
         return int(np.ravel_multi_index((c_index, lam_index + 1), grid_shape))
-
-    def _fold_lams(self, X, y_index, cs, n_components):
-        """The penalties a fold's path solves: ``lams_`` at the fold's own scale.
-
-        The objective sums over triplets, so lam_max grows with N (on breast_cancer from
-        2 900 at N = 100 to 9 600 at N = 569): one absolute lambda is a stronger penalty
-        on a fold's 80 % than on all the data, and the refit would be denser than the
-        solution the folds chose. The grid is therefore a set of fractions of lam_max,
-        solved in each fold as fractions of the fold's lam_max and refitted as fractions
-        of the full data's (``lams_``, ``best_lam_``), as Lasso's data-normalised loss
-        lets one alpha carry. A given ``lams`` is taken as it is, in folds and refit.
-        """
-        if self.lams is not None:
-            return self.lams_
-        fold_max, _ = self._grid(X, y_index, cs, n_components)
-        scale = np.divide(fold_max, self.lam_max_, out=np.ones_like(fold_max), where=self.lam_max_ > 0)
-        return self.lams_ * scale[:, None]
 
     def _grid(self, X, y_index, cs, n_components):
         """(lam_max per c, penalties per c) on all the data."""

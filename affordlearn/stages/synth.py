@@ -29,7 +29,7 @@ from affordlearn.synth.catalogue import AFFORDANCES, CATALOGUE, PART_NAMES, buil
 from affordlearn.synth.dataset import CaptureJob, capture_counts, capture_jobs, plan_dataset
 from affordlearn.synth.materials import MATERIALS
 from affordlearn.synth.noise import KinectParams, to_millimetres
-from affordlearn.synth.render import Intrinsics, ViewRanges, crop_view, render, render_crop, sample_view
+from affordlearn.synth.render import PinholeCamera, ViewRanges, crop_view, render, render_crop, sample_view
 from affordlearn.synth.sheet import contact_sheet
 
 log = logging.getLogger("affordlearn.synth")
@@ -47,9 +47,9 @@ def _settings(scfg) -> dict:
     return s
 
 
-def _intrinsics(s: dict) -> Intrinsics:
+def _intrinsics(s: dict) -> PinholeCamera:
     i = s["intrinsics"]
-    return Intrinsics(int(i["width"]), int(i["height"]), float(i["fx"]), float(i["fy"]), float(i["cx"]), float(i["cy"]))
+    return PinholeCamera(int(i["width"]), int(i["height"]), float(i["fx"]), float(i["fy"]), float(i["cx"]), float(i["cy"]))
 
 
 def _ranges(s: dict) -> ViewRanges:

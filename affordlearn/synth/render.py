@@ -30,7 +30,10 @@ TABLE_PX_PER_M = 500.0
 
 
 @dataclass(frozen=True)
-class Intrinsics:
+class PinholeCamera:
+    """The renderer's camera: image size and pinhole intrinsics in pixels. A capture folder's camera
+    (:class:`affordlearn.capture.dataset.Intrinsics`) holds these and the depth encoding too."""
+
     width: int
     height: int
     fx: float
@@ -203,7 +206,7 @@ def _background_meshes(view: View) -> list[M.Mesh]:
     return [table, floor, wall]
 
 
-def _rays(intr: Intrinsics, view: View) -> tuple[np.ndarray, np.ndarray]:
+def _rays(intr: PinholeCamera, view: View) -> tuple[np.ndarray, np.ndarray]:
     """Ray origins and directions (world, float32); a direction's camera-z component is 1, so
     ``t_hit`` is the depth along the optical axis."""
     u, v = np.meshgrid(np.arange(intr.width, dtype=np.float32), np.arange(intr.height, dtype=np.float32))
@@ -480,7 +483,7 @@ def _part_labels(geom: _ObjectGeometry | None, gid: np.ndarray, prim: np.ndarray
     return labels
 
 
-def render(parts: list[Part] | None, view: View, intr: Intrinsics, kinect: KinectParams | None = KinectParams(),
+def render(parts: list[Part] | None, view: View, intr: PinholeCamera, kinect: KinectParams | None = KinectParams(),
            blur_sigma: float = 0.7, colour_noise: float = 0.012) -> dict:
     """Render one capture.
 
@@ -572,7 +575,7 @@ def render(parts: list[Part] | None, view: View, intr: Intrinsics, kinect: Kinec
     return out
 
 
-def render_instance(instance: Instance, view: View, intr: Intrinsics, kinect: KinectParams | None = KinectParams(),
+def render_instance(instance: Instance, view: View, intr: PinholeCamera, kinect: KinectParams | None = KinectParams(),
                     **kwargs) -> dict:
     """Build the instance's parts and render them (convenience for workers and tests)."""
     return render(build_parts(instance), view, intr, kinect, **kwargs)
@@ -618,5 +621,5 @@ def crop_view(instance: Instance, parts: list[Part], material: str, rng: np.rand
 
 def render_crop(parts: list[Part], view: View, size_px: int, focal_px: float) -> dict:
     """Colour-only render of a ``size_px`` square window around the optical axis."""
-    intr = Intrinsics(size_px, size_px, focal_px, focal_px, size_px / 2 - 0.5, size_px / 2 - 0.5)
+    intr = PinholeCamera(size_px, size_px, focal_px, focal_px, size_px / 2 - 0.5, size_px / 2 - 0.5)
     return render(parts, view, intr, kinect=None)

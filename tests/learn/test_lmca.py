@@ -55,13 +55,14 @@ def test_folds_solve_the_grid_as_fractions_of_their_own_lam_max(monkeypatch):
     X, y = make_classification(90, 12, n_informative=4, random_state=1)
     X = StandardScaler().fit_transform(X)
     solved = []
-    real_score_path = _path._score_path
+    real_solve_path = _path.solve_path
 
-    def recording(X_train, y_train, X_test, y_test, c, lams, *args):
-        solved.append((len(X_train), c, np.sort(lams)))
-        return real_score_path(X_train, y_train, X_test, y_test, c, lams, *args)
+    # what each fold's path solves (the refit's fit does not go through _path.solve_path)
+    def recording(X_sorted, problem, start, *, c, lams, **kwargs):
+        solved.append((len(X_sorted), c, np.sort(lams)))
+        return real_solve_path(X_sorted, problem, start, c=c, lams=lams, **kwargs)
 
-    monkeypatch.setattr(_path, "_score_path", recording)
+    monkeypatch.setattr(_path, "solve_path", recording)
     cv = LMCACV(cs=(1.0, 10.0), n_lams=4, cv=3, random_state=0, cv_max_iter=5, max_iter=5).fit(X, y)
     folds = list(StratifiedKFold(3, shuffle=True, random_state=0).split(X, y))
     assert len(solved) == 3 * 2

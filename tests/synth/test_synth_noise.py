@@ -9,9 +9,9 @@ from affordlearn.synth import catalogue as C
 from affordlearn.synth.noise import (
     KinectParams, axial_sigma, fraction_mask, lateral_sigma_px, quantise_disparity, shift_image, to_millimetres,
 )
-from affordlearn.synth.render import Intrinsics, look_at, render, sample_view
+from affordlearn.synth.render import PinholeCamera, look_at, render, sample_view
 
-INTR = Intrinsics(640, 480, 570.3, 570.3, 319.5, 239.5)
+INTR = PinholeCamera(640, 480, 570.3, 570.3, 319.5, 239.5)
 
 
 def test_axial_model_known_values():

@@ -8,9 +8,9 @@ from affordlearn.synth import catalogue as C
 from affordlearn.synth import meshes as M
 from affordlearn.synth.catalogue import Part
 from affordlearn.synth.noise import KinectParams
-from affordlearn.synth.render import Intrinsics, look_at, render, sample_view
+from affordlearn.synth.render import PinholeCamera, look_at, render, sample_view
 
-INTR = Intrinsics(160, 120, 142.6, 142.6, 79.5, 59.5)  # a quarter-size Kinect: fast tests
+INTR = PinholeCamera(160, 120, 142.6, 142.6, 79.5, 59.5)  # a quarter-size Kinect: fast tests
 
 
 def top_down(inst, height=0.8, **changes):
