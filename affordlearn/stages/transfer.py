@@ -131,15 +131,16 @@ def with_cnn_components(X: np.ndarray, X_new: np.ndarray, E: np.ndarray | None, 
         raise ValueError(f"axes must be one of {', '.join(CNN_AXES)}, not {axes!r}")
     if axes == "synthetic":
         mean, components, _ = principal_axes(E[train], n_components)
-        return np.hstack([X, (E - mean) @ components.T]), np.hstack([X_new, (E_new - mean) @ components.T])
-    mean, mean_new = E[train].mean(axis=0), E_new.mean(axis=0)
-    _, components, _ = principal_axes(np.vstack([E[train] - mean, E_new - mean_new]), n_components)
+        mean_new = mean
+    else:
+        mean, mean_new = E[train].mean(axis=0), E_new.mean(axis=0)
+        _, components, _ = principal_axes(np.vstack([E[train] - mean, E_new - mean_new]), n_components)
     return np.hstack([X, (E - mean) @ components.T]), np.hstack([X_new, (E_new - mean_new) @ components.T])
 
 
 def _shared_groups_job(item: dict[str, Any], X: np.ndarray, X_new: np.ndarray, keep: np.ndarray,
                        model: dict[str, Any], n_neighbors: int, balanced: bool, score: str,
-                       E: np.ndarray | None, E_new: np.ndarray | None, n_cnn: int, cnn_axes: str = "synthetic") -> np.ndarray:
+                       E: np.ndarray | None, E_new: np.ndarray | None, n_cnn: int, cnn_axes: str) -> np.ndarray:
     """One (affordance, split): LMCA-R cross-validated and fitted on the split's training captures using only
     the ``keep`` columns (and ``n_cnn`` CNN components, :func:`with_cnn_components`), exactly as train does on
     all of them; the new captures' vote share (``score``: k-NN or soft vote)."""
@@ -193,7 +194,7 @@ def shared_groups_lmca(cfg: DictConfig, out: artifacts.Staging, X: np.ndarray, X
         out.note("lmca_invariant", f"not run: the groups with synthetic-vs-real AUC <= {max_auc:g} ({', '.join(names) or 'none'}) "
                  f"hold fewer than n_components={int(lmca['n_components'])} columns")
         return None
-    n_cnn = int(cfg.shared_groups.cnn_components)
+    n_cnn, cnn_axes = int(cfg.shared_groups.cnn_components), str(cfg.shared_groups.cnn_axes)
     group_by = cfg.shared_groups.group_by
     if split_groups is not None:
         jobs, untrainable = grouped_jobs(jobs, split_groups, str(group_by), dict(train_config["split"]),
@@ -205,13 +206,14 @@ def shared_groups_lmca(cfg: DictConfig, out: artifacts.Staging, X: np.ndarray, X
         n_cnn = 0
     shares = parallel_map(partial(_shared_groups_job, X=X, X_new=X_real, keep=keep, model=lmca, n_neighbors=n_neighbors,
                                   balanced=cfg.vote == "balanced", score=str(cfg.lmca_score), E=E, E_new=E_real,
-                                  n_cnn=n_cnn, cnn_axes=str(cfg.shared_groups.cnn_axes)),
+                                  n_cnn=n_cnn, cnn_axes=cnn_axes),
                           jobs, n_jobs=int(cfg.n_jobs), desc="transfer LMCA-R on shared groups (affordance x split)")
     scores: dict[str, dict[int, np.ndarray]] = {}
     for job, share in zip(jobs, shares):
         scores.setdefault(job["affordance"], {})[job["split"]] = share
     out.note("shared_groups", {"max_shift_auc": max_auc, "groups": names, "columns": int(keep.sum()),
-                               "cnn_components": n_cnn, "cnn_axes": str(cfg.shared_groups.cnn_axes), "group_by": None if group_by is None else str(group_by)})
+                               "cnn_components": n_cnn, "cnn_axes": cnn_axes,
+                               "group_by": None if group_by is None else str(group_by)})
     log.info("transfer: LMCA-R on the %d groups synthetic and real captures share (AUC <= %g): %s%s",
              len(names), max_auc, ", ".join(names), f", + {n_cnn} CNN components" if n_cnn else "")
     return scores
