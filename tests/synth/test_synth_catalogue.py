@@ -123,9 +123,10 @@ def test_unknown_part_name_is_caught():
         C._part(M.box((0.1, 0.1, 0.1), (0, 0, 0.05)), inst, name="handel")
 
 
-#: The instance flags of doa-rgbd's objects, read off their images: the turner has no hanging
-#: hole, the putty knife has one. Every other doa-rgbd object's rule has no flag that changes labels.
-DOA_FLAGS = {"Scraper": {"hole": False}, "Trowel": {"hole": True}}
+#: The instance flags of doa-rgbd's objects, read off their images: the turner's handle ends in a
+#: hanging hole (labelled hanging, as AFFORDANCES.md says), and so does the putty knife's. Every other
+#: doa-rgbd object's rule has no flag that changes labels.
+DOA_FLAGS = {"Scraper": {"hole": True}, "Trowel": {"hole": True}}
 
 
 def test_catalogue_rule_of_every_doa_rgbd_category_gives_its_labels_row():
