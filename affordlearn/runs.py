@@ -4,15 +4,17 @@
   with its key, dataset, time, status and what it consumed.
 - :func:`run_lock` / :func:`write_lock`: ``affordlearn lock`` (the last step of
   ``make paper-tables``), one JSON file naming every artifact key behind a report.
-- :func:`rewrite_readme`: ``affordlearn readme-tables`` (``make readme-tables``), the README's
-  tables and figures replaced by those of the locked report, between
-  ``<!-- readme-tables:<name> begin -->`` and ``<!-- readme-tables:<name> end -->`` markers.
+- :func:`rewrite_readme`: ``affordlearn readme-tables`` (``make readme-tables``), the tables and
+  figures of the README and of the results page beside it (``docs/RESULTS.md``) replaced by those
+  of the locked report, between ``<!-- readme-tables:<name> begin -->`` and
+  ``<!-- readme-tables:<name> end -->`` markers.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+import os
 import re
 import shutil
 import time
@@ -25,8 +27,10 @@ from affordlearn.errors import AffordlearnError
 LOCK_FORMAT = 1
 DEFAULT_LOCK = "paper-tables.lock.json"
 #: The README sections ``readme-tables`` can write (``ablation`` needs ``evaluate ablation=true``).
-SECTIONS = ("lock", "table1", "paper-comparison", "ablation", "seeds", "table2", "transfer", "figure-select",
-            "figure-project")
+SECTIONS = ("lock", "table1", "table1-average", "paper-comparison", "ablation", "seeds", "table2", "transfer",
+            "transfer-average", "figure-select", "figure-project")
+#: The page of full tables beside the README (relative to the README's folder), rewritten with it when present.
+RESULTS_PAGE = "docs/RESULTS.md"
 #: The ``seeds`` section when the locked report has no seeds input (no ``make paper-tables-seeds`` yet).
 NO_SEED_SWEEP = ("No seed sweep in the locked run: `make paper-tables-seeds` (after `make paper-tables`) "
                  "puts the averages here as mean \u00b1 sd over seeds, beside the paper's.\n")
@@ -163,6 +167,7 @@ def generated_sections(outputs_root: str | Path, lock: Mapping, readme_dir: Path
                  f"(lock `{lock['lock']}`, report `{report.key}`, dataset {lock['dataset']}, "
                  f"evaluate `{evaluate.key}`, associate `{associate.key}`), written by `make readme-tables`.\n"),
         "table1": evaluate.file("table1.md").read_text(),
+        "table1-average": average_rows(evaluate.file("table1.md").read_text()),
         "paper-comparison": evaluate.file("paper_comparison.md").read_text(),
         "table2": associate.file("table2.md").read_text(),
     }
@@ -176,6 +181,7 @@ def generated_sections(outputs_root: str | Path, lock: Mapping, readme_dir: Path
         f"value.{transfer_spread_text(seeds)}\n\n" + seeds.file("spread.md").read_text())
     transfer = inputs.get("transfer")
     sections["transfer"] = NO_TRANSFER if transfer is None else transfer_section(transfer)
+    sections["transfer-average"] = NO_TRANSFER if transfer is None else transfer_average_section(transfer)
     if select is not None and figures.get("select") and "figure-select" in wanted:
         name = str(figures["select"])
         rel = _copy_figure(select.file(f"figures/{name}.png"), readme_dir, f"docs/img/select_{name}.png")
@@ -188,13 +194,32 @@ def generated_sections(outputs_root: str | Path, lock: Mapping, readme_dir: Path
     return sections
 
 
-def transfer_section(transfer: artifacts.Artifact) -> str:
-    """The transfer artifact's table with one sentence saying what its cells are."""
+def average_rows(table: str) -> str:
+    """A generated Markdown table's header and its **Average** row (the README's headline)."""
+    lines = table.splitlines()
+    rows = [line for line in lines[2:] if line.startswith("| **Average**")]
+    if len(lines) < 2 or not rows:
+        raise AffordlearnError(f"a generated table without an Average row:\n{table[:200]}")
+    return "\n".join([*lines[:2], *rows]) + "\n"
+
+
+def _transfer_scope(transfer: artifacts.Artifact) -> str:
     counts = transfer.manifest.get("counts", {})
     dataset = Path(str(transfer.manifest.get("notes", {}).get("captures", "the real captures"))).name
     return (f"Trained on the synthetic data only, scored on {counts.get('captures', '?')} real captures of "
             f"{counts.get('objects', '?')} objects (`{dataset}`; transfer artifact `{transfer.key}`), over the "
-            f"affordances with a positive and a negative real object. Cells: F1 / ROC AUC (accuracy %) "
+            "affordances with a positive and a negative real object.")
+
+
+def transfer_average_section(transfer: artifacts.Artifact) -> str:
+    """The transfer table's Average row, with the sentence saying what it was scored on."""
+    return (_transfer_scope(transfer) + " Cells: mean F1 / ROC AUC (accuracy %) [F1 \u00b1 corrected SE].\n\n"
+            + average_rows(transfer.file("transfer.md").read_text()))
+
+
+def transfer_section(transfer: artifacts.Artifact) -> str:
+    """The transfer artifact's table with one sentence saying what its cells are."""
+    return (_transfer_scope(transfer) + " Cells: F1 / ROC AUC (accuracy %) "
             "[F1 \u00b1 corrected SE over the 25 split models]; an arrow marks a significant difference to LMCA-R "
             "(paired over splits; on the average, Wilcoxon over affordances).\n\n"
             + transfer.file("transfer.md").read_text() + leave_one_object_out_sentence(transfer))
@@ -222,33 +247,46 @@ def leave_one_object_out_sentence(transfer: artifacts.Artifact) -> str:
             + "; ".join(described) + " (`leave_one_object_out.md` in the artifact; the report has the table).\n")
 
 
+def _relative_images(body: str, root: Path, page: Path) -> str:
+    """Image links written relative to the README's folder, made relative to ``page``'s."""
+    return re.sub(r"\]\((docs/img/[^)]+)\)",
+                  lambda m: "](" + Path(os.path.relpath(root / m.group(1), page.resolve().parent)).as_posix() + ")", body)
+
+
 def rewrite_readme(readme: str | Path, outputs_root: str | Path, lock: Mapping,
                    figures: Mapping[str, str] | None = None) -> list[str]:
-    """Replace every marked section of ``readme`` by the locked run's; returns the names replaced.
+    """Replace every marked section of ``readme``, and of the results page beside it when there
+    is one (:data:`RESULTS_PAGE`), by the locked run's; returns the names replaced.
 
-    A marked section the run cannot fill is an error naming it (the README would otherwise keep
-    numbers of another run).
+    A marked section the run cannot fill is an error naming it (the page would otherwise keep
+    numbers of another run). Figures are copied under the README's ``docs/img/``.
     """
     readme = Path(readme)
-    text = readme.read_text()
-    names = readme_sections(text)
-    if not names:
+    root = readme.resolve().parent
+    pages = [readme] + [p for p in (root / RESULTS_PAGE,) if p.is_file()]
+    texts = {page: page.read_text() for page in pages}
+    names = {page: readme_sections(text) for page, text in texts.items()}
+    if not names[readme]:
         raise AffordlearnError(f"{readme}: no <!-- readme-tables:<name> begin --> markers")
-    unknown = [n for n in names if n not in SECTIONS]
-    if unknown:
-        raise AffordlearnError(f"{readme}: unknown readme-tables section(s) {', '.join(unknown)} "
-                               f"(known: {', '.join(SECTIONS)})")
-    sections = generated_sections(outputs_root, lock, readme.resolve().parent,
-                                  figures or {"select": "rolling", "project": "drinking,stirring"}, tuple(names))
-    unknown = [n for n in names if n not in sections]
+    for page, marked in names.items():
+        unknown = [n for n in marked if n not in SECTIONS]
+        if unknown:
+            raise AffordlearnError(f"{page}: unknown readme-tables section(s) {', '.join(unknown)} "
+                                   f"(known: {', '.join(SECTIONS)})")
+    wanted = tuple(dict.fromkeys(n for marked in names.values() for n in marked))
+    sections = generated_sections(outputs_root, lock, root,
+                                  figures or {"select": "rolling", "project": "drinking,stirring"}, wanted)
+    unknown = [n for n in wanted if n not in sections]
     if unknown:
         raise AffordlearnError(f"{readme}: the run of report {lock['report']} has nothing for section(s) "
                                f"{', '.join(unknown)} (known: {', '.join(sorted(sections))})")
-    for name in names:
-        body = sections[name] if sections[name].endswith("\n") else sections[name] + "\n"
-        text = _section_pattern(name).sub(lambda m: m.group(1) + body + m.group(3), text)
-    readme.write_text(text)
-    return names
+    for page, text in texts.items():
+        for name in names[page]:
+            body = _relative_images(sections[name] if sections[name].endswith("\n") else sections[name] + "\n",
+                                    root, page)
+            text = _section_pattern(name).sub(lambda m: m.group(1) + body + m.group(3), text)
+        page.write_text(text)
+    return list(wanted)
 
 
 # ---- commands --------------------------------------------------------------------------------
@@ -284,6 +322,7 @@ def lock_command(argv: list[str]) -> int:
     path = write_lock(opts["file"], lock)
     print(f"{path}: lock {lock['lock']} (report {report.key}, dataset {lock['dataset']}, "
           f"{sum(len(v) if isinstance(v, list) else 1 for v in lock['artifacts'].values())} artifacts)")
+    print((report.path / "report.html").resolve(), flush=True)  # the last line of make paper-tables: the report
     return 0
 
 

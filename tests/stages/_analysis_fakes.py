@@ -202,7 +202,8 @@ def make_pipeline(root: Path, seed: int = 0, with_parts: bool = True) -> dict[st
     train = artifacts.produce(cfg, "train", config={"fake": 1}, inputs={"features": features}, build=build_train)
 
     def build_evaluate(out):
-        table = "| Affordance | kNN | LMCA-R |\n|:--|:--|:--|\n| Rolling (3,7) | 0.50 (60.0) | **0.70 (80.0)** 40% |\n"
+        table = ("| Affordance | kNN | LMCA-R |\n|:--|:--|:--|\n| Rolling (3,7) | 0.50 (60.0) | **0.70 (80.0)** 40% |\n"
+                 "| **Average** | 0.50 (60.0) | **0.70 (80.0)** 40% |\n")
         for name in ("table1", "paper_comparison", "ablation"):
             (out.dir / f"{name}.md").write_text(table)
             (out.dir / f"{name}.csv").write_text("affordance,knn,lmca_r\nrolling,0.5,0.7\n")

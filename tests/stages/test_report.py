@@ -77,7 +77,8 @@ def test_synthetic_to_real_section(pipeline, artifact, tmp_path):
     assert "## 5. Synthetic to real" in md and "Not run: no transfer artifact" in md
 
     def build(out):
-        (out.dir / "transfer.md").write_text("| Affordance | LMCA-R |\n|:--|--:|\n| Tool (5, 5) | 0.91 / 0.97 (90) |\n")
+        (out.dir / "transfer.md").write_text("| Affordance | LMCA-R |\n|:--|--:|\n| Tool (5, 5) | 0.91 / 0.97 (90) |\n"
+                                                "| **Average** | 0.91 / 0.97 (90) |\n")
         (out.dir / "per_object.md").write_text("| Object | LMCA-R |\n|:--|--:|\n| Saw (14, 5) | 0.80 (88) |\n")
         (out.dir / "leave_one_object_out.md").write_text("| Left out | LMCA-R |\n|:--|--:|\n| Saw (2) | 0.812 |\n")
         (out.dir / "leave_one_object_out.csv").write_text("left_out,affordances,lmca_auc\nnone,2,0.8\n"
@@ -103,6 +104,11 @@ def test_synthetic_to_real_section(pipeline, artifact, tmp_path):
     sections = runs.generated_sections(pipeline["outputs"], {"report": with_transfer.key, "lock": "x", "dataset": "d"},
                                        tmp_path, {}, wanted=())
     assert transfer.file("transfer.md").read_text() in sections["transfer"]
+    # the README's headline: the same table's header and Average row only
+    table = transfer.file("transfer.md").read_text().splitlines()
+    assert sections["transfer-average"].endswith(
+        "\n".join([*table[:2], next(line for line in table if line.startswith("| **Average**"))]) + "\n")
+    assert "10 real captures of 2 objects" in sections["transfer-average"]
     # then how far one object moves the mean: the range over the objects left out, not the "none" row
     assert sections["transfer"].endswith("With each of the 2 real objects left out in turn, the mean AUC ranges "
                                          "over: LMCA-R 0.750-0.812 (`leave_one_object_out.md` in the artifact; "
@@ -155,15 +161,22 @@ def test_lock_names_every_artifact_and_readme_tables_come_from_it(pipeline, arti
 
     outputs = pipeline["outputs"]
     lock_file = tmp_path / "paper-tables.lock.json"
+    capsys.readouterr()
     assert cli.main(["lock", f"outputs_root={outputs}", f"file={lock_file}"]) == 0
+    # make paper-tables ends with the lock: its last line says where the report is
+    assert capsys.readouterr().out.strip().splitlines()[-1] == str((artifact.path / "report.html").resolve())
     lock = runs.read_lock(lock_file)
     assert lock["report"] == artifact.key
     for stage in ("ingest", "segment", "features", "train", "evaluate", "select", "associate", "project"):
         assert lock["artifacts"][stage] == pipeline[stage].key, stage
     assert lock["dataset"] == expected_dataset(pipeline)
     readme = tmp_path / "README.md"
-    sections = ("lock", "table1", "paper-comparison", "ablation", "seeds", "table2", "transfer", "figure-select",
-                "figure-project")
+    sections = ("lock", "table1", "table1-average", "paper-comparison", "ablation", "seeds", "table2", "transfer",
+                "transfer-average", "figure-select", "figure-project")
+    results = tmp_path / "docs" / "RESULTS.md"  # the page of full tables beside the README, rewritten with it
+    results.parent.mkdir()
+    results.write_text("<!-- readme-tables:table1 begin -->\nstale\n<!-- readme-tables:table1 end -->\n"
+                       "<!-- readme-tables:figure-select begin -->\nstale\n<!-- readme-tables:figure-select end -->\n")
     readme.write_text("# Title\n\n" + "".join(
         f"before {name}\n<!-- readme-tables:{name} begin -->\nstale numbers\n<!-- readme-tables:{name} end -->\n\n"
         for name in sections))
@@ -172,6 +185,13 @@ def test_lock_names_every_artifact_and_readme_tables_come_from_it(pipeline, arti
     text = readme.read_text()
     assert "stale numbers" not in text and text.count("before ") == len(sections)
     assert pipeline["evaluate"].file("table1.md").read_text() in text
+    table1 = pipeline["evaluate"].file("table1.md").read_text().splitlines()
+    average = "\n".join([*table1[:2], next(line for line in table1 if line.startswith("| **Average**"))]) + "\n"
+    assert ("<!-- readme-tables:table1-average begin -->\n" + average
+            + "<!-- readme-tables:table1-average end -->") in text
+    page = results.read_text()
+    assert "stale" not in page and pipeline["evaluate"].file("table1.md").read_text() in page
+    assert "](img/select_rolling.png)" in page  # relative to docs/, the same copy as the README's
     assert pipeline["associate"].file("table2.md").read_text() in text
     assert f"lock `{lock['lock']}`" in text and f"report `{artifact.key}`" in text
     assert runs.NO_SEED_SWEEP in text  # no `make paper-tables-seeds` behind this lock: said so
