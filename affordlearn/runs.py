@@ -34,8 +34,9 @@ RESULTS_PAGE = "docs/RESULTS.md"
 #: The ``seeds`` section when the locked report has no seeds input (no ``make paper-tables-seeds`` yet).
 NO_SEED_SWEEP = ("No seed sweep in the locked run: `make paper-tables-seeds` (after `make paper-tables`) "
                  "puts the averages here as mean \u00b1 sd over seeds, beside the paper's.\n")
-NO_TRANSFER = ("No synthetic-to-real table in the locked run: `make paper-tables` scores the model on "
-               "../shared/data/doa-rgbd when that folder exists (`affordlearn transfer captures=<labelled real folder>`).\n")
+NO_TRANSFER = ("No synthetic-to-real table in the locked run: `make paper-tables` scores the model on the "
+               "labelled real captures of the Makefile's `REAL_CAPTURES` folder when it exists "
+               "(`affordlearn transfer captures=<labelled real folder>`).\n")
 
 
 def _when(unix: float) -> str:

@@ -1,4 +1,4 @@
-# affordlearn synth: write the default synthetic capture dataset (SPEC section 7).
+# affordlearn synth: write the default synthetic capture dataset (README, "The pipeline").
 defaults:
   - base
   - synth: default

@@ -8,7 +8,7 @@ defaults:
   - override hydra/job_logging: none
   - override hydra/hydra_logging: none
 
-captures: null           # folder of labelled captures (SPEC section 3 layout, labels.csv required)
+captures: null           # folder of labelled captures (docs/OWN_DATA.md layout, labels.csv required)
 threshold: 0.5           # LMCA-R and kNN call a capture positive when the mean vote share reaches this
 domain_shift_folds: 5    # object-grouped folds of the synthetic-vs-real diagnostic per feature group
 domain_shift_layouts: 8  # fold layouts it is measured on (the first deterministic, the rest seeded): domain_shift.csv

@@ -1,4 +1,4 @@
-# extract-features: the paper's named vector (SPEC section 4).
+# extract-features: the paper's named vector (docs/ARCHITECTURE.md, features).
 fpfh:
   names: [fpfh_r5cm, fpfh_r2cm, fpfh_r6cm]
   radii_m: [0.05, 0.02, 0.06]

@@ -1,5 +1,5 @@
 # @package _global_
-captures: null               # folder of captures (SPEC section 3); null = captures/ of the latest synth artifact
+captures: null               # folder of captures (layout: docs/OWN_DATA.md); null = captures/ of the latest synth artifact
 ingest:
   layout: folder             # folder: files found by the patterns (or index_file) | bop: BOP scenes (see bop.yaml)
   # Discovery: regexes over paths relative to the dataset root, with named groups

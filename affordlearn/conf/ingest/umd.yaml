@@ -4,7 +4,7 @@
 #   affordlearn extract ingest=umd captures=/data/part-affordance-dataset/tools
 # <category>/<category>_NN/<category>_NN_XXXXXXXX_{rgb.jpg,depth.png,label.mat}; depth in mm.
 # The object is <category>_NN; its labels are the parts present in its frames (label.mat
-# gt_label), mapped to affordances by part_affordance below (../shared/data/AFFORDANCES.md);
+# gt_label), mapped to affordances by part_affordance below (docs/AFFORDANCES.md);
 # ingest.category_table=umd with ingest.labels=category labels by category instead.
 defaults:
   - default

@@ -1,4 +1,4 @@
-# segment-plane: table plane, the object above it, its cloud and mask (SPEC section 4).
+# segment-plane: table plane, the object above it, its cloud and mask (docs/ARCHITECTURE.md, segment; other sensors: docs/OWN_DATA.md).
 depth_max_m: null            # readings beyond it are missing; null = intrinsics.json's depth_max_m
 plane:
   distance_m: 0.01           # RANSAC inlier distance
