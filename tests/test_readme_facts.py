@@ -39,6 +39,16 @@ def test_object_type_count_is_the_catalogues():
     assert re.findall(r"the (\d+) types of `affordlearn/synth/catalogue.py`", README) == [str(len(CATALOGUE))]
 
 
+def test_affordance_count_is_the_catalogues_and_the_labelling_guides():
+    from affordlearn.synth.catalogue import AFFORDANCES
+
+    guide = (ROOT / "docs" / "AFFORDANCES.md").read_text()
+    rows = re.findall(r"^\| `(\w+)` \|", guide, flags=re.MULTILINE)
+    assert rows == list(AFFORDANCES)
+    assert sorted(p.stem for p in (ROOT / "affordlearn" / "conf" / "affordance").glob("*.yaml")) == sorted(AFFORDANCES)
+    assert re.findall(r"the (\d+) affordances of \[docs/AFFORDANCES.md\]", README) == [str(len(AFFORDANCES))]
+
+
 def test_lmcacv_defaults_are_the_classs():
     from affordlearn.learn import LMCACV
 
