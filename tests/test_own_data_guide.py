@@ -220,7 +220,24 @@ def test_every_setting_the_guide_names_is_a_key_of_extract(compose_cfg):
     cfg = compose_cfg("extract")
     named = set(re.findall(r"`((?:ingest|segment|features|split)\.[\w.]+)", GUIDE.read_text()))
     assert {"segment.shadow_baseline_m", "segment.depth_max_m", "ingest.index_file"} <= named
-    for key in sorted(named):
-        if key.startswith(("ingest.intrinsics.", "split.")):  # intrinsics: a dict set per key; split: train's
+    for key in sorted(k.rstrip(".") for k in named):
+        if key.startswith("split."):  # train's
             continue
         assert OmegaConf.select(cfg, key, default="absent") != "absent", f"{GUIDE}: {key} is not a config key"
+
+
+def test_an_intrinsics_key_on_the_command_line_replaces_the_files_and_eight_replace_the_file(tmp_path, compose_cfg):
+    """Section 2: `ingest.intrinsics.fx=525.0` on the default layout; all eight: no intrinsics.json needed."""
+    from affordlearn.stages import ingest
+    from tests.conftest import write_tiny_dataset
+
+    data = write_tiny_dataset(tmp_path / "data")
+    one = ingest.run(compose_cfg("ingest", [f"captures={data}", f"outputs_root={tmp_path / 'a'}",
+                                            "ingest.intrinsics.fx=525.0"]))
+    written = json.loads(one.file("intrinsics.json").read_text())
+    assert written["fx"] == 525.0 and written["fy"] == 57.0 and written["width"] == 64  # the rest: the file's
+    camera = json.loads((data / "intrinsics.json").read_text())
+    (data / "intrinsics.json").unlink()
+    every = ingest.run(compose_cfg("ingest", [f"captures={data}", f"outputs_root={tmp_path / 'b'}",
+                                              *(f"ingest.intrinsics.{k}={v}" for k, v in camera.items())]))
+    assert json.loads(every.file("intrinsics.json").read_text()) == camera

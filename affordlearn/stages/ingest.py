@@ -56,7 +56,8 @@ def find_captures(root: Path, icfg: DictConfig):
 
 def dataset_intrinsics(root: Path, icfg: DictConfig, captures) -> Intrinsics:
     """intrinsics.json with ``ingest.intrinsics`` over it; for BOP, the first image's camera."""
-    override = OmegaConf.to_container(icfg.intrinsics, resolve=True) if icfg.get("intrinsics") else {}
+    given = OmegaConf.to_container(icfg.intrinsics, resolve=True) if icfg.get("intrinsics") else {}
+    override = {k: v for k, v in given.items() if v is not None}  # null: intrinsics.json's value
     path = root / "intrinsics.json"
     if str(icfg.get("layout", "folder")) == "bop" and not path.is_file() and captures:
         first = captures[0]

@@ -8,7 +8,15 @@ ingest:
   depth_pattern: '^(?P<object>[^/]+)/(?P<capture>[^/]+)_depth\.png$'
   mask_pattern: null         # a third regex: the object mask the data set gives per capture (PNG, or .mat gt_label)
   index_file: null           # optional CSV (capture, object, rgb, depth) listing captures instead of patterns
-  intrinsics: null           # keys of intrinsics.json to replace (all 8: the file is not needed), e.g. a preset's camera
+  intrinsics:                # keys of intrinsics.json to replace (null: the file's); all 8 set: the file is not needed
+    width: null
+    height: null
+    fx: null
+    fy: null
+    cx: null
+    cy: null
+    depth_scale: null
+    depth_max_m: null
   labels: file               # file: labels.csv | category: ingest.category_table by category | parts: mask label ids
   category_table: null       # CSV category -> affordances (a path, or a shipped name: ycb, umd)
   parts: []                  # labels=parts: part name of label id 1, 2, ...
