@@ -9,8 +9,9 @@ code is never hidden by a cached artifact. Input keys carry the code of upstream
 
 "The latest" artifact of a stage is the one a command most recently built *or reused*
 (:func:`mark_used`), so ``extract captures=A && train`` trains on A even when A's features were
-built long ago; stages with several inputs follow one chain of manifests instead
-(:func:`upstream`, :func:`resolve_input` with ``built_from``).
+built long ago. Every other default input follows lineage, not recency (:func:`resolve_input`):
+the analysis stages take what was made from their train (:func:`made_from`), transfer and
+predict a model trained on synthetic captures, and an ambiguous default is refused.
 
 A folder is *complete* when its ``manifest.json`` exists with ``"status": "complete"``. The
 manifest is written last, atomically, inside a staging folder that is renamed into place only
@@ -356,10 +357,8 @@ def find_latest(outputs_root: str | Path, stage: str, built_from: Artifact | Non
     candidates: after a prediction, ``affordlearn train`` still trains on the labelled features.
     With ``built_from``, only artifacts made (transitively) from that artifact are candidates.
     """
-    for art in complete_artifacts(outputs_root, stage):
-        if built_from is None or built_from_artifact(outputs_root, art, built_from):
-            return art
-    return None
+    found = made_from(outputs_root, stage, built_from) if built_from is not None else complete_artifacts(outputs_root, stage)
+    return found[0] if found else None
 
 
 def built_from_artifact(outputs_root: str | Path, art: Artifact, source: Artifact) -> bool:
@@ -370,30 +369,123 @@ def built_from_artifact(outputs_root: str | Path, art: Artifact, source: Artifac
         return False
 
 
-def resolve_input(cfg: Mapping, stage: str, required: bool = True,
-                  built_from: Artifact | None = None) -> Artifact | None:
-    """The input artifact of ``stage``: the key in ``cfg.inputs.<stage>``, or the latest.
+def made_from(outputs_root: str | Path, stage: str, sources: Artifact | Iterable[Artifact]) -> list[Artifact]:
+    """Every complete ``stage`` artifact made (transitively) from one of ``sources`` (e.g. "the
+    transfer artifacts of train T"), most recently used first: the one lookup of the kind."""
+    sources = [sources] if isinstance(sources, Artifact) else list(sources)
+    return [art for art in complete_artifacts(outputs_root, stage)
+            if any(built_from_artifact(outputs_root, art, source) for source in sources)]
 
-    ``built_from`` pins the run: without a key, the latest artifact of ``stage`` made from it;
-    with a key, the artifact must have been made from it (mixed inputs are refused).
+
+def failure(art: Artifact) -> str | None:
+    """Why ``art`` may not be another stage's input (None: it may): a train artifact that trained
+    no affordance stays complete (its results.csv says why) but is never an input."""
+    counts = art.manifest.get("counts") or {}
+    if art.stage != "train" or counts.get("trainable_affordances", 1):
+        return None
+    reasons = {s["item"]: s["reason"] for s in (art.manifest.get("skipped") or {}).get("items", [])}
+    detail = "; ".join(f"{a}: {reasons.get(a, 'not trained')}" for a in art.config.get("affordances", []))
+    return f"train artifact {art.key} trained no affordance ({detail or 'nothing to train'})"
+
+
+def is_synthetic(outputs_root: str | Path, art: Artifact) -> bool:
+    """Whether ``art`` was made from synthetic captures (a synth artifact upstream)."""
+    return dataset_of(outputs_root, art).startswith("synth ")
+
+
+def default_settings(art: Artifact) -> bool:
+    """Whether ``art`` was made with its stage's settings as conf/<stage>.yaml gives them: every
+    key the artifact records that the stage's config has holds the YAML's value."""
+    defaults = effective_config(stage_defaults(art.stage))
+    return all(defaults[k] == v for k, v in art.config.items() if k in defaults)
+
+
+@functools.lru_cache(maxsize=None)
+def stage_defaults(stage: str) -> dict:
+    """conf/<stage>.yaml composed without overrides, as plain values ({} for a stage without one)."""
+    from hydra import compose, initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    conf = PACKAGE_ROOT / "conf"
+    if not (conf / f"{stage}.yaml").is_file():
+        return {}
+    if GlobalHydra.instance().is_initialized():
+        return _plain(compose(config_name=stage))
+    with initialize_config_dir(config_dir=str(conf), version_base="1.3"):
+        return _plain(compose(config_name=stage))
+
+
+def _describe(outputs_root: str | Path, art: Artifact) -> str:
+    settings = "default settings" if default_settings(art) else "other settings"
+    return f"{art.key} ({dataset_of(outputs_root, art)}, {settings})"
+
+
+def resolve_input(cfg: Mapping, stage: str, required: bool = True, built_from: Artifact | None = None,
+                  synthetic: bool = False, option: str | None = None) -> Artifact | None:
+    """The input artifact of ``stage``: the lineage rule (docs/ARCHITECTURE.md, "Default inputs").
+
+    A key given (``cfg.inputs.<stage>``, or ``cfg.<option>`` such as predict's ``model``) is used
+    as is, checked against ``built_from``. Without one: with neither ``built_from`` nor
+    ``synthetic``, the artifact the last command built or reused (``extract captures=A && train``
+    trains on A); with ``built_from``, the artifacts made from it (the analysis stages of one
+    train); with ``synthetic``, those made from synthetic captures (the model transfer and
+    predict score). A failed artifact (:func:`failure`) is never taken: the stage refuses,
+    naming why. Among several candidates the one with the stage's default settings is taken; when
+    that is not exactly one, the stage refuses, naming the candidates and the override.
     """
     outputs_root = cfg.get("outputs_root", "outputs")
     inputs = cfg.get("inputs") or {}
-    key = inputs.get(stage) if hasattr(inputs, "get") else None
+    override = option or f"inputs.{stage}"
+    key = (cfg.get(option) if option else None) or (inputs.get(stage) if hasattr(inputs, "get") else None)
     if key:
         art = load(outputs_root, stage, str(key))
         if built_from is not None and not built_from_artifact(outputs_root, art, built_from):
             raise AffordlearnError(
-                f"{art.path / MANIFEST}: inputs.{stage}={key} was not built from {built_from.stage} "
+                f"{art.path / MANIFEST}: {override}={key} was not built from {built_from.stage} "
                 f"artifact {built_from.key} (mixed inputs); pass {stage} artifacts of one run")
-        return art
-    art = find_latest(outputs_root, stage, built_from)
-    if art is None and required:
-        made_from = f" built from {built_from.stage} artifact {built_from.key}" if built_from is not None else ""
-        raise AffordlearnError(
-            f"{Path(outputs_root) / stage}: no complete {stage} artifact{made_from}; run `affordlearn {stage}` first"
-        )
+    elif built_from is None and not synthetic:
+        art = find_latest(outputs_root, stage)
+        if art is None:
+            return _none_found(outputs_root, stage, "", required)
+    else:
+        lineage = (f" made from {built_from.stage} artifact {built_from.key}" if built_from is not None
+                   else " made from synthetic captures")
+        found = made_from(outputs_root, stage, built_from) if built_from is not None else complete_artifacts(outputs_root, stage)
+        if synthetic:
+            found = [a for a in found if is_synthetic(outputs_root, a)]
+        usable = [a for a in found if failure(a) is None]
+        if not usable:
+            if found and required:
+                raise AffordlearnError(f"{found[0].path}: {failure(found[0])}; give another with {override}=<key>")
+            return _none_found(outputs_root, stage, lineage, required)
+        art = choose(outputs_root, stage, usable, lineage, override)
+    why = failure(art)
+    if why is not None:
+        raise AffordlearnError(f"{art.path}: {why}; give another with {override}=<key>")
     return art
+
+
+def _none_found(outputs_root, stage: str, lineage: str, required: bool) -> None:
+    if required:
+        raise AffordlearnError(
+            f"{Path(outputs_root) / stage}: no complete {stage} artifact{lineage}; run `affordlearn {stage}` first")
+    return None
+
+
+def choose(outputs_root: str | Path, stage: str, candidates: list[Artifact], lineage: str, override: str) -> Artifact:
+    """The one of ``candidates`` (same lineage) to take by default: the only one, else the only one
+    with the stage's default settings; otherwise the one-line refusal naming them and ``override``
+    (a key such as ``inputs.transfer``, or the whole remedy when it has a space)."""
+    if len(candidates) == 1:
+        return candidates[0]
+    default = [a for a in candidates if default_settings(a)]
+    if len(default) == 1:
+        return default[0]
+    raise AffordlearnError(
+        f"{Path(outputs_root) / stage}: {len(candidates)} {stage} artifacts{lineage}, "
+        f"{'none' if not default else len(default)} with the default settings: "
+        + ", ".join(_describe(outputs_root, a) for a in candidates)
+        + (f"; {override}" if " " in override else f"; choose one with {override}=<key>"))
 
 
 def dataset_of(outputs_root: str | Path, art: Artifact) -> str:
@@ -546,6 +638,11 @@ def produce(
     if existing is not None and not force:
         log.info("%s: reusing complete artifact %s (force=true reruns)", stage, final)
         art = Artifact(stage, key, final, existing)
+        skipped = (existing.get("skipped") or {}).get("items") or []
+        if skipped and str(cfg.get("on_error", "skip")) == "fail":  # as a new run would have failed
+            raise AffordlearnError(
+                f"{final}: on_error=fail but this reused {stage} artifact skipped {len(skipped)} item(s), e.g. "
+                f"{skipped[0].get('item')}: {skipped[0].get('reason')}")
         if not purpose:
             mark_used(art)
         return art

@@ -169,13 +169,13 @@ def generated_sections(outputs_root: str | Path, lock: Mapping, readme_dir: Path
     if (evaluate.path / "ablation.md").is_file():
         sections["ablation"] = (evaluate.path / "ablation.md").read_text()
     seeds = inputs.get("seeds")
-    from affordlearn.stages.seeds import transfer_spread_text
+    from affordlearn.analysis.seeds import transfer_spread_text
     sections["seeds"] = NO_SEED_SWEEP if seeds is None else (
         f"Table 1 averages over seeds {', '.join(str(s) for s in seeds.config.get('seeds', []))} "
         f"(seeds artifact `{seeds.key}`; `make paper-tables-seeds`): mean \u00b1 sample sd, range, and the paper's "
         f"value.{transfer_spread_text(seeds)}\n\n" + seeds.file("spread.md").read_text())
-    transfer = inputs.get("transfer")
-    sections["transfer"] = NO_TRANSFER if transfer is None else transfer_section(transfer)
+    transfers = [art for art in inputs.values() if art.stage == "transfer"]  # one per real dataset
+    sections["transfer"] = "\n".join(transfer_section(t) for t in transfers) if transfers else NO_TRANSFER
     if select is not None and figures.get("select") and "figure-select" in wanted:
         name = str(figures["select"])
         rel = _copy_figure(select.file(f"figures/{name}.png"), readme_dir, f"docs/img/select_{name}.png")

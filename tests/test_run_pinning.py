@@ -91,7 +91,7 @@ def test_resolution_built_from_one_train_refuses_mixed_inputs(tmp_path):
                                                f"{train_a.key} \\(mixed inputs\\)"):
         artifacts.resolve_input(_cfg(tmp_path, inputs={"select": eval_b.key}), "select", built_from=train_a)
     other = artifacts.produce(_cfg(tmp_path), "train", config={"t": "c"}, build=lambda o: None)
-    with pytest.raises(AffordlearnError, match=f"no complete select artifact built from train artifact {other.key}"):
+    with pytest.raises(AffordlearnError, match=f"no complete select artifact made from train artifact {other.key}"):
         artifacts.resolve_input(_cfg(tmp_path), "select", built_from=other)
 
 

@@ -38,7 +38,6 @@ def hydra_stage(name: str, run: Callable[[DictConfig], object]) -> Callable[[], 
         try:
             check_config(cfg)
             artifact = run(cfg)
-            check_reused_skips(cfg, artifact)
         except AffordlearnError as err:
             if _in_sweep():  # the sweep's summary reports it (affordlearn.launch) and exits 2
                 print(f"affordlearn {name}: error: {err}", file=sys.stderr, flush=True)
@@ -94,18 +93,6 @@ def fail(stage: str, message: str) -> None:
     """One line on stderr, exit status 2 (bad input or config)."""
     print(f"affordlearn {stage}: error: {message}", file=sys.stderr, flush=True)
     sys.exit(2)
-
-
-def check_reused_skips(cfg: DictConfig, artifact: object) -> None:
-    """With ``on_error=fail``, a reused artifact that skipped items is an error, as a new run would be."""
-    if cfg.get("on_error", "skip") != "fail" or not isinstance(getattr(artifact, "manifest", None), dict):
-        return
-    items = (artifact.manifest.get("skipped") or {}).get("items") or []
-    if items:
-        first = items[0]
-        raise AffordlearnError(
-            f"{artifact.path}: on_error=fail but this reused {artifact.stage} artifact skipped {len(items)} "
-            f"item(s), e.g. {first.get('item')}: {first.get('reason')}")
 
 
 def folder_or_latest_synth(cfg: DictConfig, configured, subfolder: str, what: str, key: str, hint: str):

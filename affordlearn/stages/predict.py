@@ -43,14 +43,14 @@ def resolve_model(cfg: DictConfig) -> artifacts.Artifact:
     model = cfg.get("model")
     outputs_root = cfg.get("outputs_root", "outputs")
     if model is None:
-        return artifacts.resolve_input(cfg, "train")
+        return artifacts.resolve_input(cfg, "train", synthetic=True, option="model")
     folder = Path(str(model)).expanduser()
     if folder.is_dir():
         manifest = artifacts.read_manifest(folder)
         if manifest is None or manifest.get("stage") != "train":
             raise AffordlearnError(f"{folder}: not a complete train artifact (model=)")
         return artifacts.Artifact("train", folder.name, folder.resolve(), manifest)
-    return artifacts.load(outputs_root, "train", str(model))
+    return artifacts.resolve_input(cfg, "train", option="model")
 
 
 def run(cfg: DictConfig) -> artifacts.Artifact:

@@ -13,9 +13,10 @@ from pathlib import Path
 from affordlearn import artifacts
 from affordlearn.analysis import claims as checks
 from affordlearn.analysis import report as doc
+from affordlearn.analysis.seeds import transfer_spread_text
+from affordlearn.errors import AffordlearnError
 from affordlearn.text import display_name
 from affordlearn.stages import STAGES
-from affordlearn.stages import seeds as seeds_stage
 from affordlearn.stages._analysis import provenance_chain
 from affordlearn.stages._common import hydra_stage
 
@@ -55,9 +56,11 @@ class _Figures:
         self.count += 1
         return doc.image(relative, data, caption)
 
-    def of(self, art: artifacts.Artifact, name: str, caption: str) -> doc.Block:
-        """The figure ``name`` of ``art``, copied to ``figures/<its stage>/<its file name>``."""
-        return self.block(art.file(name), f"figures/{art.stage}/{Path(name).name}", caption)
+    def of(self, art: artifacts.Artifact, name: str, caption: str, keyed: bool = False) -> doc.Block:
+        """The figure ``name`` of ``art``, copied to ``figures/<its stage>/[<its key>/]<its file name>``
+        (``keyed``: a stage the report shows more than once, such as transfer)."""
+        folder = f"figures/{art.stage}/{art.key}" if keyed else f"figures/{art.stage}"
+        return self.block(art.file(name), f"{folder}/{Path(name).name}", caption)
 
 
 def _per_affordance_figures(figures: _Figures, art: artifacts.Artifact, affordances, caption: str) -> list[doc.Block]:
@@ -204,14 +207,14 @@ def _seed_stability(seeds: artifacts.Artifact, figures: _Figures) -> list[doc.Bl
     blocks = _opening("Seed stability",
         "`make paper-tables-seeds` reran synth -> extract -> train -> evaluate with other seeds (a new synthetic dataset "
         "and new splits each); below, the spread of every Table 1 average over those seeds (seeds artifact "
-        f"{seeds.key}).{seeds_stage.transfer_spread_text(seeds)}", level=3)
+        f"{seeds.key}).{transfer_spread_text(seeds)}", level=3)
     blocks.append(doc.table(seeds.file("spread.md").read_text(), "Table 1 averages over seeds"))
     blocks.append(figures.of(seeds, "figures/seed_spread.png",
                              "Average F1 per method and the share of features kept, one dot per seed; stars: the paper"))
     return blocks
 
 
-def _checklist(inputs: dict, seeds: artifacts.Artifact | None) -> list[doc.Block]:
+def _checklist(inputs: dict, seeds: artifacts.Artifact | None, trained_on: str) -> list[doc.Block]:
     import pandas as pd
 
     evaluate, select, associate, project = (inputs[s] for s in INPUT_STAGES)
@@ -231,26 +234,32 @@ def _checklist(inputs: dict, seeds: artifacts.Artifact | None) -> list[doc.Block
                                     "the object's dimensions and elongation (on par with the shape features)"),
               *(checks.part_lift(lift, a) for a in ("handle_grasping", "cutting", "loop_grasping"))]
     blocks = _opening("Claims checklist",
-        "Each claim of the paper, measured on this run's synthetic data. holds: the measurement agrees and its test "
+        f"Each claim of the paper, measured on {trained_on}. holds: the measurement agrees and its test "
         "supports it; not supported: the estimate agrees but not significantly; does not hold: it contradicts the claim; "
         f"not measured: its input is missing. Tests at alpha = {alpha}; 'about 37 %' is taken as within "
         f"{checks.KEPT_TOLERANCE_POINTS:.0f} points. A group emphasis holds when the affordance's share of that group is above the "
         "mean share over affordances and ranks in the top quarter (at least top 3).")
-    blocks.append(doc.table(checks.checklist_markdown(claims), "The paper's claims on the synthetic data"))
+    blocks.append(doc.table(checks.checklist_markdown(claims), f"The paper's claims on {trained_on}"))
     return blocks
 
 
-def matching_transfer(cfg, evaluate: artifacts.Artifact) -> artifacts.Artifact | None:
-    """The transfer artifact (``inputs.transfer`` or the latest) when it scored the same train artifact."""
-    transfer = artifacts.resolve_input(cfg, "transfer", required=False)
-    if transfer is None:
-        return None
-    train_of = {art.manifest.get("inputs", {}).get("train", {}).get("key") for art in (transfer, evaluate)}
-    if len(train_of) != 1 and not (cfg.get("inputs") or {}).get("transfer"):
-        log.info("report: the latest transfer artifact %s scored another train artifact; no Synthetic to real "
-                 "section (run `affordlearn transfer captures=...` on this one)", transfer.key)
-        return None
-    return transfer
+def real_dataset(transfer: artifacts.Artifact) -> str:
+    """The labelled captures a transfer artifact scored (its real features' dataset)."""
+    recorded = (transfer.manifest.get("inputs") or {}).get("features", {}).get("dataset")
+    return str(recorded or transfer.manifest.get("notes", {}).get("captures") or "the real captures")
+
+
+def transfers_of(cfg, train: artifacts.Artifact) -> list[artifacts.Artifact]:
+    """Every transfer of ``train``: ``inputs.transfer``, else per real dataset the one
+    :func:`affordlearn.artifacts.choose` takes (several settings on one dataset: the default ones)."""
+    if (cfg.get("inputs") or {}).get("transfer"):
+        return [artifacts.resolve_input(cfg, "transfer", built_from=train)]
+    outputs_root = cfg.get("outputs_root", "outputs")
+    by_dataset: dict[str, list[artifacts.Artifact]] = {}
+    for art in artifacts.made_from(outputs_root, "transfer", train):
+        by_dataset.setdefault(real_dataset(art), []).append(art)
+    return [artifacts.choose(outputs_root, "transfer", found, f" of train {train.key} on {dataset}", "inputs.transfer")
+            for dataset, found in sorted(by_dataset.items())]
 
 
 def _vote_sentence(transfer: artifacts.Artifact) -> str:
@@ -260,29 +269,33 @@ def _vote_sentence(transfer: artifacts.Artifact) -> str:
         cnn = (f", and the first {notes['cnn_components']} principal components of the CNN embedding"
                if notes.get("cnn_components") else "")
         groups = f" The shared groups: {', '.join(notes['groups'])} ({notes['columns']} columns){cnn}."
-    if transfer.config.get("lmca_score", "vote") == "soft":
+    if transfer.config.get("lmca_score") == "soft":
         lmca = ("Every LMCA-R row scores a capture by a soft vote in the learnt space: each synthetic training "
                 "capture votes with weight exp(-d^2), d in units of LMCA-R's margin, and each class's weights are "
                 "averaged over its size, so the score is continuous and ROC AUC can rank by it. ")
     else:
         lmca = ""
-    if transfer.config.get("vote", "plain") == "balanced":
-        return (lmca + "The k-NN votes weigh one over their class's training size, since the real share of positives "
-                "is unknown (a prior shift); this moves the calls at the 0.5 threshold, not the AUC." + groups)
-    return lmca + "The k-NN votes are the paper's plain majority." + groups
+    votes = {"balanced": "The k-NN votes weigh one over their class's training size, since the real share of "
+                         "positives is unknown (a prior shift); this moves the calls at the 0.5 threshold, not the AUC.",
+             "plain": "The k-NN votes are the paper's plain majority."}
+    return lmca + votes.get(transfer.config.get("vote"), "") + groups
 
 
-def _transfer(transfer: artifacts.Artifact | None, figures: _Figures) -> list[doc.Block]:
-    blocks = [doc.heading("5. Synthetic to real")]
-    if transfer is None:
-        blocks.append(doc.paragraph(
+def _transfer(transfers: list[artifacts.Artifact], trained_on: str, figures: _Figures) -> list[doc.Block]:
+    if not transfers:
+        return [doc.heading("5. Synthetic to real"), doc.paragraph(
             "Not run: no transfer artifact for this model (`affordlearn transfer captures=<labelled real folder>`; "
-            "`make paper-tables` runs it when ../shared/data/doa-rgbd exists)."))
-        return blocks
+            "`make paper-tables` runs it when ../shared/data/doa-rgbd exists).")]
+    return [block for transfer in transfers for block in _one_transfer(transfer, trained_on, figures)]
+
+
+def _one_transfer(transfer: artifacts.Artifact, trained_on: str, figures: _Figures) -> list[doc.Block]:
+    """One "Synthetic to real" section: the model of ``trained_on`` scored on one real dataset."""
     counts = transfer.manifest.get("counts", {})
-    dataset = transfer.manifest.get("notes", {}).get("captures", "the real captures")
+    dataset = real_dataset(transfer)
+    blocks = [doc.heading(f"5. Synthetic to real: {Path(dataset).name}")]
     blocks.append(doc.paragraph(
-        f"The model trained on the synthetic data only, scored on {counts.get('captures', '?')} real captures of "
+        f"The model trained on {trained_on} only, scored on {counts.get('captures', '?')} real captures of "
         f"{counts.get('objects', '?')} objects ({dataset}) over the {counts.get('affordances', '?')} affordances "
         "with a positive and a negative real object. LMCA-R: the 25 split models' mean vote share; kNN, SVM, CNN-SVM: the same 25 training splits, each with its CV-chosen PCA dimension, "
         "score averaged over the splits. LMCA-R, shared groups (when shown): LMCA-R cross-validated and fitted "
@@ -292,7 +305,7 @@ def _transfer(transfer: artifacts.Artifact | None, figures: _Figures) -> list[do
         "(always positive; a coin at the real share of positives) score AUC 0.5."))
     blocks.append(doc.table(transfer.file("transfer.md").read_text(),
                             f"Synthetic to real (transfer artifact {transfer.key})"))
-    blocks.append(figures.of(transfer, "figures/transfer.png",
+    blocks.append(figures.of(transfer, "figures/transfer.png", keyed=True, caption=
                              "Per affordance: ROC AUC of each method's score on the real captures (top) and F1 "
                              "beside always answering yes (bottom)"))
     blocks.append(doc.heading("Across objects", 3))
@@ -312,21 +325,36 @@ def _transfer(transfer: artifacts.Artifact | None, figures: _Figures) -> list[do
         "ROC AUC of an L2 logistic regression telling synthetic from real captures from one feature group at a "
         "time (object-grouped 5-fold CV): 0.5 means the group looks the same in both, 1.0 that it gives every "
         "capture's origin away."))
-    blocks.append(figures.of(transfer, "figures/domain_shift.png",
-                             "Synthetic vs real, one feature group at a time"))
+    blocks.append(figures.of(transfer, "figures/domain_shift.png", keyed=True,
+                             caption="Synthetic vs real, one feature group at a time"))
     return blocks
 
 
-def _provenance(outputs_root, inputs: dict[str, artifacts.Artifact]) -> tuple[list[doc.Block], dict]:
+def training_data(outputs_root, train: artifacts.Artifact) -> str:
+    """What ``train`` learnt from, in words: "the synthetic data (synth <key>)" or "the captures in <folder>"."""
+    dataset = artifacts.dataset_of(outputs_root, train)
+    return f"the synthetic data ({dataset})" if dataset.startswith("synth ") else f"the captures in {dataset}"
+
+
+def _capture_folder(outputs_root, art: artifacts.Artifact) -> str | None:
+    """The capture folder ``art`` was made from (its ingest's dataset.json), or None."""
+    try:
+        ingest = artifacts.upstream(outputs_root, art, "ingest")
+        return json.loads((ingest.path / "dataset.json").read_text()).get("root")
+    except (AffordlearnError, OSError, ValueError):
+        return None
+
+
+def _provenance(outputs_root, inputs: dict[str, artifacts.Artifact],
+                train: artifacts.Artifact) -> tuple[list[doc.Block], dict]:
     chain = provenance_chain(outputs_root, inputs.values())
     order = {name: i for i, name in enumerate(STAGES)}
     chain.sort(key=lambda a: (order.get(a.stage, len(order)), _finished(a)))
     blocks = [doc.heading("6. Provenance: data, configs and artifacts")]
-    dataset = None
-    for art in chain:
-        if art.stage == "ingest" and (art.path / "dataset.json").is_file():
-            dataset = json.loads((art.path / "dataset.json").read_text()).get("root")
-    blocks.append(doc.paragraph(f"Dataset: `{dataset or 'unknown (no ingest artifact in the chain)'}`"))
+    dataset = _capture_folder(outputs_root, train)  # the training data, never a transfer's real captures
+    blocks.append(doc.paragraph(f"Dataset: `{dataset}` ({artifacts.dataset_of(outputs_root, train)})"
+                                + "".join(f"; transfer `{t.key}` scored `{real_dataset(t)}`" for t in inputs.values()
+                                          if t.stage == "transfer")))
     train_keys = {name: art.manifest.get("inputs", {}).get("train", {}).get("key") for name, art in inputs.items()}
     distinct = {k for k in train_keys.values() if k}
     consistent = len(distinct) <= 1
@@ -363,9 +391,9 @@ def run(cfg) -> artifacts.Artifact:
     inputs.update({stage: artifacts.resolve_input(cfg, stage, built_from=train) for stage in INPUT_STAGES[1:]})
     # The seed sweep is optional (make paper-tables-seeds); its artifact lists the other seeds' runs.
     seeds = artifacts.resolve_input(cfg, "seeds", required=False)
-    transfer = matching_transfer(cfg, inputs["evaluate"])
-    if transfer is not None:
-        inputs["transfer"] = transfer
+    transfers = transfers_of(cfg, train)
+    inputs.update({("transfer" if i == 0 else f"transfer{i + 1}"): t for i, t in enumerate(transfers)})
+    trained_on = training_data(outputs_root, train)
 
     def build(out: artifacts.Staging) -> None:
         figures = _Figures(out.dir)
@@ -379,11 +407,11 @@ def run(cfg) -> artifacts.Artifact:
         blocks += _selection(inputs["select"], figures)
         blocks += _association(inputs["associate"], figures)
         blocks += _projection(inputs["project"], figures)
-        blocks += _transfer(transfer, figures)
+        blocks += _transfer(transfers, trained_on, figures)
         if seeds is not None:
             blocks += _seed_stability(seeds, figures)
-        blocks += _checklist(inputs, seeds)
-        provenance, facts = _provenance(outputs_root, inputs)
+        blocks += _checklist(inputs, seeds, trained_on)
+        provenance, facts = _provenance(outputs_root, inputs, train)
         blocks += provenance
         title = str(cfg.report.title)
         (out.dir / "report.md").write_text(doc.render_markdown(title, blocks))

@@ -22,7 +22,7 @@ from affordlearn.errors import AffordlearnError
 from affordlearn.evaluation.protocol import train_lmca_split
 from affordlearn.evaluation.splits import plan_affordance
 from affordlearn.parallel import parallel_map
-from affordlearn.stages._common import check_reused_skips, hydra_stage, with_affordance_check
+from affordlearn.stages._common import hydra_stage, with_affordance_check
 
 log = logging.getLogger("affordlearn.train")
 
@@ -162,11 +162,9 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
                  int(cfg.n_jobs), cpu_seconds)
 
     art = artifacts.produce(cfg, "train", config=config, inputs={"features": features}, build=build)
-    check_reused_skips(cfg, art)  # before the next check, which a reused artifact with skips would also fail
-    if not (art.manifest.get("counts") or {}).get("trainable_affordances"):
-        reasons = {s["item"]: s["reason"] for s in (art.manifest.get("skipped") or {}).get("items", [])}
-        detail = "; ".join(f"{a}: {reasons.get(a, 'not trained')}" for a in affordances)
-        raise AffordlearnError(f"{art.path}: no affordance could be trained ({detail}); nothing to evaluate")
+    why = artifacts.failure(art)  # kept (results.csv says why), never another stage's input
+    if why is not None:
+        raise AffordlearnError(f"{art.path}: {why}")
     return art
 
 

@@ -356,7 +356,7 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
     if not cfg.get("captures"):
         raise AffordlearnError("transfer needs captures=<folder of labelled captures>")
     check_validation(cfg)
-    train = artifacts.resolve_input(cfg, "train")
+    train = artifacts.resolve_input(cfg, "train", synthetic=True)
     features = trained_features(cfg, train)
     X, captures, columns, labels = load_features(features)
     from affordlearn.stages import extract

@@ -7,6 +7,7 @@ import pytest
 
 from affordlearn import artifacts
 from affordlearn.errors import AffordlearnError
+from affordlearn.analysis.seeds import transfer_spread_text
 from affordlearn.stages import seeds
 
 
@@ -68,7 +69,7 @@ def test_spread_takes_each_seeds_transfer_table_when_there(tmp_path):
     extra = _fake_run(tmp_path / "seeds" / "1", 1, 0.60, 0.65, 40.0)
     art = seeds.run(_compose(tmp_path, ["seeds.extra=[1]"]))
     assert "transfer_key" not in pd.read_csv(art.file("seeds.csv")).columns  # no transfer yet: Table 1 only
-    assert seeds.transfer_spread_text(art) == ""
+    assert transfer_spread_text(art) == ""
     _fake_transfer(tmp_path, main, 0.86)
     _fake_transfer(tmp_path / "seeds" / "1", extra, 0.84)
     art = seeds.run(_compose(tmp_path, ["seeds.extra=[1]"]))
@@ -81,7 +82,7 @@ def test_spread_takes_each_seeds_transfer_table_when_there(tmp_path):
     assert spread.loc["transfer_lmca_invariant_auc", "std"] == pytest.approx(pd.Series([0.86, 0.84]).std(), rel=1e-5)  # %.6g
     assert "transfer_key" not in spread.index and spread.loc["lmca_f1", "mean"] == pytest.approx(0.65)
     assert "| transfer_lmca_invariant_auc | 0.850 \u00b1 0.014 | 0.840 - 0.860 |  |" in art.file("spread.md").read_text()
-    assert "synthetic-to-real table's mean F1 and ROC AUC" in seeds.transfer_spread_text(art)
+    assert "synthetic-to-real table's mean F1 and ROC AUC" in transfer_spread_text(art)
 
 
 def test_a_transfer_of_another_training_is_not_that_seeds(tmp_path):
