@@ -385,7 +385,7 @@ def failure(art: Artifact) -> str | None:
         return None
     reasons = {s["item"]: s["reason"] for s in (art.manifest.get("skipped") or {}).get("items", [])}
     detail = "; ".join(f"{a}: {reasons.get(a, 'not trained')}" for a in art.config.get("affordances", []))
-    return f"train artifact {art.key} trained no affordance ({detail or 'nothing to train'})"
+    return f"train artifact {art.key}: no affordance could be trained ({detail or 'none to train'})"
 
 
 def is_synthetic(outputs_root: str | Path, art: Artifact) -> bool:

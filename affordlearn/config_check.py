@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import re
+from pathlib import Path
 from numbers import Integral, Real
 from typing import Any, Callable, Mapping
 
@@ -105,6 +106,17 @@ def one_of(*choices: Any) -> Callable[[Any], None]:
     return check
 
 
+def one_of_named(module: str, name: str) -> Callable[[Any], None]:
+    """:func:`one_of` the choices ``module.name`` defines (a tuple or a dict's keys), where the code that
+    takes the value states them once. Imported when checked: a plain import would put that module
+    (say evaluation/) into the code digest of every stage, synth's included, through this module."""
+    def check(value):
+        import importlib
+
+        one_of(*getattr(importlib.import_module(module), name))(value)
+    return check
+
+
 def text_or_null(value):
     if value is not None and not isinstance(value, str):
         raise ValueError("must be a name or null")
@@ -141,6 +153,10 @@ RULES: dict[str, Callable[[Any], None]] = {
     "evaluate.svm_loss": one_of("squared_hinge", "hinge"),
     "evaluate.ablation_dims": list_of(integer(1), "integers >= 1"),
     "threshold": number(0.0, 1.0),
+    "lmca_score": one_of_named("affordlearn.evaluation.protocol", "LMCA_SCORES"),
+    "vote": one_of("plain", "balanced"),
+    "associate.estimator": one_of_named("affordlearn.analysis.association", "SHRINKAGE_ESTIMATORS"),
+    "associate.divergence": one_of_named("affordlearn.analysis.association", "DIVERGENCES"),
     "features.crop_background": one_of(*CROP_BACKGROUNDS),
     "features.crop_shape": one_of(*CROP_SHAPES),
     "synth.plan.min_per_type": integer(1),
@@ -288,9 +304,7 @@ def hydra_message(err: Exception) -> str:
     if cause is not None:
         cause_line = str(cause).strip().splitlines()[0] if str(cause).strip() else type(cause).__name__
         head = head.rstrip(".") + f": {cause_line}"
-        hint = next((line for line in lines[1:] if line.startswith("To append")), None)
-        if hint:
-            head += f" ({hint[0].lower() + hint[1:]})"
+        # Hydra's hint "to append to your config use +key=value" is left out: a typo is no setting to add.
     return head
 
 
@@ -340,9 +354,42 @@ def preflight(stage: str, argv: list[str]) -> str | None:
                 cfg = compose(config_name=stage, overrides=list(job))
             except (HydraException, OmegaConfBaseException) as err:
                 return hydra_message(err)
+            groups = [arg for arg in job if _selects_group(arg)]
+            known = _plain(compose(config_name=stage, overrides=groups)) if groups else defaults
+            unknown = unknown_key(_plain(cfg), known)
+            if unknown is not None:
+                return unknown
             try:
                 check_config(cfg)
                 check_types(_plain(cfg), defaults)
             except AffordlearnError as err:
                 return str(err)
+    return None
+
+
+def _selects_group(override: str) -> bool:
+    """Whether an override picks a config group's option (``+affordance=stirring``, ``ingest=umd``,
+    ``hydra/launcher=joblib``): the keys that option brings are settings of the stage too."""
+    from affordlearn.stages._common import CONF_DIR
+
+    key = override.split("=", 1)[0].lstrip("+~")
+    return key.startswith("hydra") or bool(key) and (Path(CONF_DIR) / key.replace(".", "/")).is_dir()
+
+
+def unknown_key(tree: Mapping, known: Mapping, prefix: str = "") -> str | None:
+    """The one-line refusal of the first key of ``tree`` that ``known`` (the stage's config with the
+    groups the command line picks) does not have, or None. Hydra refuses ``split.grup_by=x`` itself;
+    ``+split.grup_by=x`` and ``++split.grup_by=x`` would add the typo and train with the defaults."""
+    for key, value in tree.items():
+        if key == "hydra":
+            continue
+        if key not in known:
+            siblings = ", ".join(sorted(str(k) for k in known if k != "hydra"))
+            where = f"the keys of {prefix.rstrip('.')}" if prefix else "the top-level keys"
+            return (f"{prefix}{key}: no such setting ({where}: {siblings}); `+` adds only a config group's option, "
+                    "such as +affordance=<name>")
+        if isinstance(value, Mapping) and isinstance(known[key], Mapping):
+            found = unknown_key(value, known[key], f"{prefix}{key}.")
+            if found is not None:
+                return found
     return None

@@ -52,6 +52,11 @@ BAD_VALUES = [
     ("on_error=stop", ("on_error=stop: must be one of skip, fail",)),
     ("seed=-3", ("seed=-3: must be an integer >= 0",)),
     ("split.n_split=3", ("Could not override 'split.n_split'", "not in struct",)),   # a typo in a key
+    # the same typo added with Hydra's own hint, `+` or `++`: refused, not trained with the defaults
+    ("+split.grup_by=object", ("split.grup_by: no such setting (the keys of split: cv_folds, group_by, n_splits, "
+                               "train_fraction)",)),
+    ("++split.grup_by=object", ("split.grup_by: no such setting",)),
+    ("+sed=3", ("sed: no such setting (the top-level keys: force, inputs, lmca,",)),
     ("split=defualt", ("Could not find 'split/defualt'", "available options in 'split': default",)),
     ("seed=[1", ("override 'seed=[1'",)),
 ]
@@ -73,6 +78,32 @@ def test_bad_domain_shift_setting_is_one_line_before_any_work(capsys, tmp_path, 
     code, err = run_cli(capsys, "transfer", f"outputs_root={tmp_path}", f"captures={tmp_path}", override)
     assert_one_line(code, err, "affordlearn transfer: error:", expected)
     assert not (tmp_path / "transfer").exists()
+
+
+def test_a_typo_gets_no_hint_to_add_it(capsys, tmp_path):
+    code, err = run_cli(capsys, "train", f"outputs_root={tmp_path}", "split.grup_by=object")
+    assert_one_line(code, err, "Could not override 'split.grup_by'")
+    assert "+split.grup_by" not in err
+
+
+def test_a_group_meant_to_be_added_is_no_unknown_key():
+    from affordlearn.config_check import preflight
+
+    assert preflight("train", ["+affordance=stirring"]) is None
+    assert preflight("train", ["-m", "+affordance=stirring,pouring", "hydra/launcher=joblib"]) is None
+    assert preflight("predict", ["captures=x", "ingest=umd"]) is None
+
+
+@pytest.mark.parametrize("stage, override, expected", [
+    ("predict", "lmca_score=sof", "lmca_score=sof: must be one of vote, soft"),
+    ("predict", "threshold=1.5", "threshold=1.5: must be a number in the closed interval [0, 1]"),
+    ("transfer", "lmca_score=sof", "lmca_score=sof: must be one of vote, soft"),
+    ("transfer", "vote=majority", "vote=majority: must be one of plain, balanced"),
+])
+def test_value_checks_run_before_any_extraction(capsys, tmp_path, tiny_dataset, stage, override, expected):
+    code, err = run_cli(capsys, stage, f"outputs_root={tmp_path / 'outputs'}", f"captures={tiny_dataset}", override)
+    assert_one_line(code, err, expected)
+    assert not (tmp_path / "outputs").exists()  # no ingest, no segment: nothing started
 
 
 def test_every_job_of_a_sweep_is_checked_before_the_first_runs(capsys, tmp_path):
@@ -125,9 +156,11 @@ def test_nothing_trainable_then_evaluate_then_reused_skips_under_on_error_fail(c
     assert_one_line(code, err, "no affordance could be trained", "spraying: not trainable: 2 positives")
     untrained = artifacts.find_latest(tmp_path, "train")
     assert untrained is not None and not list((untrained.path / "models").glob("*.npz"))
-    # evaluate on a train artifact without models
-    code, err = run_cli(capsys, "evaluate", f"outputs_root={tmp_path}", "n_jobs=1", f"inputs.train={untrained.key}")
-    assert_one_line(code, err, f"train artifact {untrained.key} has no model for spraying")
+    # it is never an input: evaluate refuses it by default and when named, saying why
+    for named in ([], [f"inputs.train={untrained.key}"]):
+        code, err = run_cli(capsys, "evaluate", f"outputs_root={tmp_path}", "n_jobs=1", *named)
+        assert_one_line(code, err, f"train artifact {untrained.key}: no affordance could be trained "
+                        "(spraying: not trainable: 2 positives); give another with inputs.train=<key>")
     assert not (tmp_path / "evaluate").exists()
     # on_error=fail is honoured when the complete artifact it would reuse skipped items
     code, err = run_cli(capsys, "train", *fast, "+affordance=spraying", "on_error=fail")

@@ -61,11 +61,7 @@ def divergence_markdown(frame: pd.DataFrame) -> str:
 def run(cfg) -> artifacts.Artifact:
     train = artifacts.resolve_input(cfg, "train")
     features = artifacts.upstream(cfg.get("outputs_root", "outputs"), train, "features")
-    settings = cfg.associate
-    if settings.estimator not in SHRINKAGE_ESTIMATORS:
-        raise AffordlearnError(f"associate.estimator={settings.estimator}: choose one of {', '.join(SHRINKAGE_ESTIMATORS)}")
-    if settings.divergence not in DIVERGENCES:
-        raise AffordlearnError(f"associate.divergence={settings.divergence}: choose one of {', '.join(DIVERGENCES)}")
+    settings = cfg.associate  # estimator and divergence: checked in preflight (config_check.RULES)
 
     def build(out: artifacts.Staging) -> None:
         columns = read_columns(features)

@@ -8,6 +8,7 @@ import pytest
 
 import _analysis_fakes as fakes  # noqa: E402
 
+from affordlearn.config_check import preflight  # noqa: E402
 from affordlearn.errors import AffordlearnError  # noqa: E402
 from affordlearn.stages import associate  # noqa: E402
 
@@ -60,8 +61,8 @@ def test_ledoit_wolf_gives_the_same_nearest(pipeline, artifact):
 
 
 def test_unknown_estimator_is_a_one_line_error(pipeline):
-    with pytest.raises(AffordlearnError, match="associate.estimator=sample"):
-        associate.run(fakes.compose("associate", pipeline["outputs"], ["associate.estimator=sample"]))
+    assert preflight("associate", ["associate.estimator=sample"]) == (
+        "associate.estimator=sample: must be one of oas, ledoit_wolf")
 
 
 def test_too_few_affordances(pipeline):
@@ -83,5 +84,4 @@ def test_symmetric_kl_option_and_the_robustness_table(pipeline, artifact):
     assert (robust["rows_listing_spraying"] == 0).all()  # spraying has no model here
     assert (robust["claimed_total"] == 0).all()  # none of the singled-out rows was trained
     assert "| kl | " in artifact.file("divergences.md").read_text()
-    with pytest.raises(AffordlearnError, match="associate.divergence=js"):
-        associate.run(fakes.compose("associate", pipeline["outputs"], ["associate.divergence=js"]))
+    assert preflight("associate", ["associate.divergence=js"]) == "associate.divergence=js: must be one of kl, symmetric_kl"
