@@ -27,7 +27,7 @@ def usage() -> str:
         f"affordlearn {__version__}: learn object affordances from RGB-D captures (LMCA-R)",
         "",
         "usage: affordlearn <stage> [hydra overrides]   e.g. affordlearn train +affordance=stirring",
-        "       affordlearn <stage> --help              the stage's config and its groups",
+        "       affordlearn <stage> --help              every setting of the stage: its default and what it does",
         "",
         "stages (pipeline order):",
     ]

@@ -11,4 +11,4 @@ associate:
   k_nearest: 3             # neighbours per affordance in Table 2
   divergence: kl           # kl (the paper's, asymmetric) | symmetric_kl (does not reward broad distributions)
   formats: [png, pdf]      # heatmap formats
-  dpi: 150
+  dpi: 150                   # heatmap resolution

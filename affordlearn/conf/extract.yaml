@@ -11,5 +11,5 @@ defaults:
 
 # Sharding (see affordlearn/stages/extract.py): shards=N runs every unfinished shard, then merges;
 # shard=i shards=N runs shard i alone (a sweep: -m shard='range(N)' shards=N hydra/launcher=slurm).
-shards: 1
-shard: null
+shards: 1                    # N > 1: run every unfinished shard of N, then merge them
+shard: null                  # i: run shard i of `shards` alone (one sweep job); null: all of them

@@ -6,10 +6,12 @@ defaults:
   - override hydra/job_logging: none
   - override hydra/hydra_logging: none
 
-model: null              # train artifact: its key or folder (null = latest complete train artifact)
+model: null              # train artifact: its key or folder (null: the one trained on synthetic captures)
 threshold: 0.5           # an affordance is predicted when its mean kNN vote share reaches this
 lmca_score: vote         # vote: each split's k-NN vote share (the paper's classifier); soft: every training capture
                          # votes with exp(-d^2) in the split's learnt space, the classes' weights averaged over their
                          # sizes, as transfer's lmca_score=soft: a continuous score to rank captures by
 align: none              # moments: before any model sees them, each column of the new captures' features is moved to
                          # the training captures' mean and SD (label-free, as transfer's align; needs >= 2 captures)
+ingest:
+  require_labels: false  # predict reads unlabelled captures (a labels.csv there is not used)

@@ -12,7 +12,7 @@ project:
   min_side_px: 360            # small objects are rendered larger (upsampled image, splats at that resolution)
   margin: 0.12                # crop padding around the object, relative to its larger extent
   formats: [png]              # formats of the per-affordance panel figures
-  dpi: 120
+  dpi: 120                   # resolution of the maps and the lift plot
   # Part-bound affordances and the object parts (synth's truth/ part labels) that afford them: project
   # reports each one's lift, the share of importance on those parts over their share of the points.
   part_bound:

@@ -6,4 +6,4 @@ defaults:
   - override hydra/hydra_logging: none
 
 report:
-  title: "affordlearn: Invariant Feature Mappings (Hjelm et al. 2019), reproduced"
+  title: "affordlearn: Invariant Feature Mappings (Hjelm et al. 2019), reproduced"   # the pages' title

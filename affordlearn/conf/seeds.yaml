@@ -8,4 +8,4 @@ defaults:
 
 seeds:
   extra: [1, 2]            # seeds compared with the main run's `seed` (make paper-tables-seeds SEEDS="1 2")
-  dpi: 120
+  dpi: 120                   # resolution of the seed-spread figure

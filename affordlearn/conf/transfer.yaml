@@ -1,5 +1,5 @@
-# affordlearn transfer captures=<labelled folder>: a model trained on the synthetic data (the latest
-# train artifact, or inputs.train=<key>) scored on real captures, with kNN / SVM / CNN-SVM trained
+# affordlearn transfer captures=<labelled folder>: a model trained on the synthetic data (the one
+# train artifact made from synthetic captures, or inputs.train=<key>) scored on real captures, with kNN / SVM / CNN-SVM trained
 # on the same splits (their settings: the evaluate group) and two label-blind baselines.
 defaults:
   - base

@@ -46,6 +46,9 @@ def hydra_stage(name: str, run: Callable[[DictConfig], object]) -> Callable[[], 
         return job_summary(artifact)
 
     def main() -> None:
+        if any(arg in ("-h", "--help") for arg in sys.argv[1:]):
+            print(settings_help(name, [a for a in sys.argv[1:] if not a.startswith("-")]), end="")
+            sys.exit(0)
         problem = preflight(name, sys.argv[1:])
         if problem is not None:
             fail(name, problem)
@@ -53,6 +56,25 @@ def hydra_stage(name: str, run: Callable[[DictConfig], object]) -> Callable[[], 
 
     main.__name__ = f"{name}_main"
     return main
+
+
+def settings_help(stage: str, overrides: list[str]) -> str:
+    """``--help``: the stage's settings as the command line composes them (its group choices
+    included), each with its meaning (:mod:`affordlearn.confdoc`)."""
+    from hydra import compose, initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+    from omegaconf import OmegaConf
+
+    from affordlearn.confdoc import stage_help
+
+    if GlobalHydra.instance().is_initialized():
+        GlobalHydra.instance().clear()
+    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
+        try:
+            cfg = compose(config_name=stage, overrides=overrides)
+        except Exception:  # an override that does not compose: the defaults, as plain --help shows
+            cfg = compose(config_name=stage)
+    return stage_help(stage, OmegaConf.to_container(cfg, resolve=True))
 
 
 def _one_worker_under_parallel_launcher(cfg: DictConfig) -> None:

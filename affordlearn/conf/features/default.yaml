@@ -1,12 +1,12 @@
 # extract-features: the paper's named vector (SPEC section 4).
 fpfh:
-  names: [fpfh_r5cm, fpfh_r2cm, fpfh_r6cm]
-  radii_m: [0.05, 0.02, 0.06]
+  names: [fpfh_r5cm, fpfh_r2cm, fpfh_r6cm]  # the FPFH groups' names ...
+  radii_m: [0.05, 0.02, 0.06]  # ... and their support radii
   words: [40, 20, 40]        # k-means codebook sizes (= histogram widths)
   voxel_fraction: 0.2        # each radius on its own voxel grid of radius * this
   max_voxels: 3000           # larger grids are coarsened (caps the cost of big, close objects)
 hog:
-  words: 40
+  words: 40                  # k-means codebook size of the HoG words (= histogram width)
   patch_px: 96               # square object patch the HoG blocks tile
 primitives:
   voxel_m: 0.004             # fits run on this grid (normals from 2 voxels around)
@@ -29,7 +29,7 @@ material:
   classifier:                # MaterialClassifier settings (affordlearn/features/material.py)
     n_pca: 64                # PCA dimension of dense RootSIFT
     n_gmm: 32                # GMM components of the Fisher vector
-    svm_c: 1.0
+    svm_c: 1.0               # C of its linear SVM
     max_descriptors: 50000   # SIFT descriptors subsampled (seeded) to fit PCA and the GMM
 cnn:
   model: models/mobilenetv2-12-int8.onnx   # without the file: no cnn.npz, material classifier on the Fisher vector alone

@@ -7,13 +7,13 @@ plane:
   min_facing_cos: 0.3        # the plane normal must face the camera (rejects walls seen edge-on)
 table_surface: quadratic     # quadratic | plane: heights above a fitted cloth surface, or the plane
 min_height_m: 0.01           # object seeds: points 1-50 cm above the table
-max_height_m: 0.50
+max_height_m: 0.50           # ... and at most this high
 grow_height_m: 0.004         # seeds grow into touching points at least this high (flat tools)
 voxel_m: 0.01                # seed clustering grid (26-connected voxels)
 min_cluster_points: 50       # smaller seed clusters are noise
 fill_dropout: true           # missing-depth holes surrounded by table count as a flat object
 min_hole_px: 150             # ... when at least this large (also the minimum colour-evidence blob)
-hole_ring_px: 3
+hole_ring_px: 3              # width of the ring round a hole that must be table
 hole_min_table_fraction: 0.75  # ... and the table surrounds it (else: a hole in the object, e.g. glass)
 hole_min_radius_px: 6.0      # holes in the object this thick join its mask
 shadow_baseline_m: 0.075     # projector-camera baseline: missing runs it explains are shadow, not object (0: off)
@@ -33,6 +33,6 @@ support:                     # the plane directly under the object, not the larg
   max_tilt_deg: 15.0         # ... lies within this of the table's orientation ...
   min_fraction: 0.3          # ... and holds this share of the segment's points
 mask_source: auto            # auto: the data set's mask where index.csv has one, else the plane | plane | dataset
-contact_sheet:
+contact_sheet:               # contact_sheet.png: thumbnails per row and their width (px)
   columns: 10
   thumb_width: 192
