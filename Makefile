@@ -12,7 +12,7 @@ export OMP_NUM_THREADS ?= 1
 export OPENBLAS_NUM_THREADS ?= 1
 export MKL_NUM_THREADS ?= 1
 
-.PHONY: setup system-libs model test test-fast bench paper-tables paper-tables-seeds seed-run readme-tables clean-outputs help
+.PHONY: setup system-libs model test test-fast bench paper-tables paper-tables-seeds seed-run lock readme-tables clean-outputs help
 
 # SEED=<n> runs the pipeline with another seed (dataset and splits); unset: the configs' default (base.yaml).
 SEED_ARG = $(if $(SEED),seed=$(SEED))
@@ -24,6 +24,8 @@ space := $(empty) $(empty)
 
 help:
 	@echo "make paper-tables   set up, then synth -> extract -> train -> evaluate -> select -> associate -> project -> [transfer] -> report"
+	@echo "                    (its run's lock: outputs/paper-tables.lock.json; the checkout stays clean)"
+	@echo "make lock           write the tracked paper-tables.lock.json from the latest report's run"
 	@echo "make readme-tables  rewrite the README's tables and figures from the run in paper-tables.lock.json"
 	@echo "make test           set up, then run the test suite"
 	@echo "make bench          set up, then run every benchmark under benchmarks/"
@@ -70,7 +72,7 @@ paper-tables: setup
 		echo "no $(REAL_CAPTURES): skipping the synthetic-to-real table (affordlearn transfer captures=<labelled real folder>)"; \
 	fi
 	$(BIN)/affordlearn report $(SEED_ARG)
-	$(BIN)/affordlearn lock file=paper-tables.lock.json
+	$(BIN)/affordlearn lock
 
 # One seed of the sweep (SEED required), in outputs/seeds/<SEED>/: Table 1 and the ablation, and the
 # synthetic-to-real table when the real captures are there.
@@ -92,9 +94,14 @@ paper-tables-seeds: setup
 	@set -e; for s in $(SEEDS); do $(MAKE) --no-print-directory seed-run SEED=$$s; done
 	$(BIN)/affordlearn seeds $(SEED_ARG) 'seeds.extra=[$(subst $(space),$(comma),$(strip $(SEEDS)))]'
 	$(BIN)/affordlearn report $(SEED_ARG)
+	$(BIN)/affordlearn lock
+
+# The tracked lock: only this command rewrites it (paper-tables locks its run in outputs/paper-tables.lock.json),
+# naming the latest report's run; `make lock readme-tables` then puts that run in the README.
+lock: setup
 	$(BIN)/affordlearn lock file=paper-tables.lock.json
 
-# The README's Table 1, comparison, ablation, Table 2 and figures, from the locked run (never by hand).
+# The README's Table 1, comparison, ablation, Table 2 and figures, from the tracked lock's run (never by hand).
 readme-tables: setup
 	$(BIN)/affordlearn readme-tables lock=paper-tables.lock.json readme=README.md
 

@@ -3,7 +3,8 @@
 - :func:`inventory` / :func:`format_inventory`: ``affordlearn list``, every artifact by stage
   with its key, dataset, time, status and what it consumed.
 - :func:`run_lock` / :func:`write_lock`: ``affordlearn lock`` (the last step of
-  ``make paper-tables``), one JSON file naming every artifact key behind a report.
+  ``make paper-tables``, into ``outputs/``; ``make lock`` writes the tracked
+  ``paper-tables.lock.json``), one JSON file naming every artifact key behind a report.
 - :func:`rewrite_readme`: ``affordlearn readme-tables`` (``make readme-tables``), the README's
   tables and figures replaced by those of the locked report, between
   ``<!-- readme-tables:<name> begin -->`` and ``<!-- readme-tables:<name> end -->`` markers.
@@ -114,7 +115,7 @@ def read_lock(path: str | Path) -> dict:
     try:
         lock = json.loads(path.read_text())
     except FileNotFoundError:
-        raise AffordlearnError(f"{path}: no lock file; run `make paper-tables` (it ends with `affordlearn lock`)") from None
+        raise AffordlearnError(f"{path}: no lock file; run `make paper-tables`, then `make lock` (`affordlearn lock file={path}`)") from None
     except (OSError, ValueError) as err:
         raise AffordlearnError(f"{path}: not a readable lock file ({err})") from None
     if not isinstance(lock, dict) or lock.get("format") != LOCK_FORMAT or "report" not in lock:
@@ -274,9 +275,12 @@ def list_command(argv: list[str]) -> int:
 
 
 def lock_command(argv: list[str]) -> int:
-    """``affordlearn lock [outputs_root=outputs] [report=<key>] [file=paper-tables.lock.json]``."""
-    opts = _options(argv, {"outputs_root": "outputs", "report": "", "file": DEFAULT_LOCK}, "lock")
+    """``affordlearn lock [outputs_root=outputs] [report=<key>] [file=<outputs_root>/paper-tables.lock.json]``:
+    a run's lock goes beside its artifacts; only ``file=paper-tables.lock.json`` (``make lock``)
+    rewrites the tracked one, so running the pipeline leaves the checkout clean."""
+    opts = _options(argv, {"outputs_root": "outputs", "report": "", "file": ""}, "lock")
     root = opts["outputs_root"]
+    opts["file"] = opts["file"] or str(Path(root) / DEFAULT_LOCK)
     report = artifacts.load(root, "report", opts["report"]) if opts["report"] else artifacts.find_latest(root, "report")
     if report is None:
         raise AffordlearnError(f"{Path(root) / 'report'}: no complete report artifact; run `affordlearn report` first")

@@ -150,7 +150,7 @@ def expected_dataset(pipeline) -> str:
     return f"synth {synth.key}" if synth is not None else str(pipeline["outputs"].parent / "dataset")
 
 
-def test_lock_names_every_artifact_and_readme_tables_come_from_it(pipeline, artifact, tmp_path, capsys):
+def test_lock_names_every_artifact_and_readme_tables_come_from_it(pipeline, artifact, tmp_path, capsys, monkeypatch):
     from affordlearn import cli, runs
 
     outputs = pipeline["outputs"]
@@ -158,6 +158,12 @@ def test_lock_names_every_artifact_and_readme_tables_come_from_it(pipeline, arti
     assert cli.main(["lock", f"outputs_root={outputs}", f"file={lock_file}"]) == 0
     lock = runs.read_lock(lock_file)
     assert lock["report"] == artifact.key
+    # without file=, a run's lock goes beside its artifacts, never into the checkout (make lock does that)
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    assert cli.main(["lock", f"outputs_root={outputs}"]) == 0
+    assert runs.read_lock(outputs / "paper-tables.lock.json") == lock and not list(elsewhere.iterdir())
     for stage in ("ingest", "segment", "features", "train", "evaluate", "select", "associate", "project"):
         assert lock["artifacts"][stage] == pipeline[stage].key, stage
     assert lock["dataset"] == expected_dataset(pipeline)
