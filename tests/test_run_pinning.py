@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import shutil
 import time
 
@@ -144,3 +145,78 @@ def test_a_stage_whose_source_changes_while_it_runs_writes_nothing(tmp_path, mon
     assert sorted(p.name for p in (out / "ingest").iterdir() if p.name != artifacts.USED_DIR) == [kept.key]
     artifacts.code_digest.cache_clear()  # the edited copy hashes differently from now on
     assert artifacts.compute_key("ingest", {"v": 1}, {}, package_root=copy) != kept.key
+
+
+def _train(root, features, config=None, trainable=1):
+    return artifacts.produce(_cfg(root), "train", config=config or {"lmca": "x"}, inputs={"features": features},
+                             build=lambda o: o.count(trainable_affordances=trainable))
+
+
+def _synthetic_features(root, seed=0):
+    synth = artifacts.produce(_cfg(root), "synth", config={"seed": seed}, build=lambda o: None)
+    ingest = artifacts.produce(_cfg(root), "ingest", config={}, inputs={"synth": synth}, build=lambda o: None)
+    segment = artifacts.produce(_cfg(root), "segment", config={}, inputs={"ingest": ingest}, build=lambda o: None)
+    return artifacts.produce(_cfg(root), "features", config={}, inputs={"segment": segment}, build=lambda o: None)
+
+
+def test_transfer_and_predict_default_to_the_synthetic_trained_model_never_the_latest(tmp_path):
+    synthetic = _train(tmp_path, _synthetic_features(tmp_path))
+    time.sleep(0.01)
+    real = _train(tmp_path, _extract(tmp_path, "/data/mine"))  # the user's own data, trained last
+    assert artifacts.resolve_input(_cfg(tmp_path), "train").key == real.key  # evaluate follows the last train
+    assert artifacts.resolve_input(_cfg(tmp_path), "train", synthetic=True).key == synthetic.key
+    # a real-data model only when named (inputs.train=, or predict's model=)
+    named = _cfg(tmp_path, model=real.key)
+    assert artifacts.resolve_input(named, "train", synthetic=True, option="model").key == real.key
+    # with no synthetic model: one line saying so
+    other = tmp_path / "other"
+    _train(other, _extract(other, "/data/mine"))
+    with pytest.raises(AffordlearnError, match="no complete train artifact made from synthetic captures"):
+        artifacts.resolve_input(_cfg(other), "train", synthetic=True)
+
+
+def test_a_failed_train_is_never_an_input_and_the_refusal_names_its_cause(tmp_path):
+    features = _synthetic_features(tmp_path)
+    good = _train(tmp_path, features, {"lmca": "good"})
+    time.sleep(0.01)
+    failed = artifacts.produce(_cfg(tmp_path), "train", config={"lmca": "bad", "affordances": ["stirring"]},
+                               inputs={"features": features},
+                               build=lambda o: (o.skip("stirring", "not trainable: 3 positives"),
+                                                o.count(trainable_affordances=0)))
+    assert artifacts.failure(good) is None
+    cause = f"train artifact {failed.key}: no affordance could be trained (stirring: not trainable: 3 positives)"
+    assert artifacts.failure(failed) == cause
+    with pytest.raises(AffordlearnError, match=re.escape(cause + "; give another with inputs.train=<key>")):
+        artifacts.resolve_input(_cfg(tmp_path), "train")  # the last train, refused with its cause
+    with pytest.raises(AffordlearnError, match=re.escape(cause)):
+        artifacts.resolve_input(_cfg(tmp_path, inputs={"train": failed.key}), "train")
+    assert artifacts.resolve_input(_cfg(tmp_path), "train", synthetic=True).key == good.key  # passed over
+
+
+def test_several_candidates_of_one_lineage_take_the_default_settings_or_are_refused(tmp_path):
+    train = _train(tmp_path, _synthetic_features(tmp_path))
+    default = {"associate": artifacts.effective_config(artifacts.stage_defaults("associate"))["associate"]}
+    example = {"associate": {**default["associate"], "divergence": "symmetric_kl"}}
+    kl = artifacts.produce(_cfg(tmp_path), "associate", config=default, inputs={"train": train}, build=lambda o: None)
+    time.sleep(0.01)
+    sym = artifacts.produce(_cfg(tmp_path), "associate", config=example, inputs={"train": train}, build=lambda o: None)
+    assert artifacts.default_settings(kl) and not artifacts.default_settings(sym)
+    assert artifacts.made_from(tmp_path, "associate", train) == [sym, kl]  # most recently used first
+    assert artifacts.resolve_input(_cfg(tmp_path), "associate", built_from=train).key == kl.key  # not the latest
+    third = artifacts.produce(_cfg(tmp_path), "associate", config={"associate": {**default["associate"], "k_nearest": 2}},
+                              inputs={"train": train}, build=lambda o: None)
+    shutil.rmtree(kl.path)
+    with pytest.raises(AffordlearnError) as refusal:
+        artifacts.resolve_input(_cfg(tmp_path), "associate", built_from=train)
+    assert str(refusal.value).endswith(
+        f"2 associate artifacts made from train artifact {train.key}, none with the default settings: "
+        f"{third.key} (synth {artifacts.upstream(tmp_path, train, 'synth').key}, other settings), "
+        f"{sym.key} (synth {artifacts.upstream(tmp_path, train, 'synth').key}, other settings); "
+        "choose one with inputs.associate=<key>")
+
+
+def test_on_error_fail_refuses_a_reused_artifact_that_skipped_items(tmp_path):
+    made = artifacts.produce(_cfg(tmp_path), "ingest", config={}, build=lambda o: o.skip("Mug004", "8-bit depth"))
+    assert artifacts.produce(_cfg(tmp_path), "ingest", config={}, build=lambda o: None).key == made.key
+    with pytest.raises(AffordlearnError, match="on_error=fail but this reused ingest artifact skipped 1 item"):
+        artifacts.produce(_cfg(tmp_path, on_error="fail"), "ingest", config={}, build=lambda o: None)

@@ -252,3 +252,47 @@ def test_after_a_seed_sweep_the_lock_names_it_and_readme_tables_write_its_spread
     per_seed = pd.read_csv(sweep.file("seeds.csv")).set_index("seed")["lmca_f1"]
     assert per_seed.tolist() == [0.70, 0.61] and f"{per_seed.mean():.3f} \u00b1 {per_seed.std(ddof=1):.3f}" in lmca
     assert lmca.endswith("| 0.70 |")  # the paper's average LMCA-R F1 beside it
+
+
+def test_one_synthetic_to_real_section_per_real_dataset_each_named(pipeline, tmp_path):
+    """Transfers of the report's train on two real folders (and a second setting on one of them)."""
+    import shutil
+
+    from affordlearn import artifacts, runs
+    from affordlearn.analysis.figures import domain_shift_bars
+    from affordlearn.stages._analysis import save_figure
+
+    outputs = tmp_path / "outputs"
+    shutil.copytree(pipeline["outputs"], outputs)
+    cfg = {"outputs_root": str(outputs)}
+    train = artifacts.load(outputs, "train", pipeline["train"].key)
+
+    def transfer_on(folder: str, config: dict) -> artifacts.Artifact:
+        ingest = artifacts.produce(cfg, "ingest", config={"captures": folder},
+                                   build=lambda out: (out.dir / "dataset.json").write_text(f'{{"root": "{folder}"}}'))
+        real = artifacts.produce(cfg, "features", config={"real": folder}, inputs={"ingest": ingest}, build=lambda out: None)
+
+        def build(out):
+            (out.dir / "transfer.md").write_text(f"| Affordance | LMCA-R |\n|:--|--:|\n| Tool ({folder}) | 0.5 |\n")
+            (out.dir / "per_object.md").write_text("| Object | LMCA-R |\n|:--|--:|\n| Saw | 0.80 (88) |\n")
+            for name in ("transfer", "domain_shift"):
+                save_figure(domain_shift_bars(["hog"], [0.9]), out.dir / "figures" / name, ("png",))
+            out.count(captures=4, objects=2, affordances=1)
+
+        return artifacts.produce(cfg, "transfer", config=config, inputs={"train": train, "features": real}, build=build)
+
+    default = {k: v for k, v in artifacts.effective_config(artifacts.stage_defaults("transfer")).items()
+               if k in ("threshold", "vote", "lmca_score")}
+    doa = transfer_on("/data/doa-rgbd", default)
+    cornell = transfer_on("/data/cornell-rgbd", default)
+    transfer_on("/data/doa-rgbd", {**default, "threshold": 0.4})  # an experiment on doa-rgbd: not the default one
+    art = report.run(fakes.compose("report", outputs))
+    md = art.file("report.md").read_text()
+    assert md.index("## 5. Synthetic to real: cornell-rgbd") < md.index("## 5. Synthetic to real: doa-rgbd")
+    assert "| Tool (/data/doa-rgbd) | 0.5 |" in md and "| Tool (/data/cornell-rgbd) | 0.5 |" in md
+    assert "scored on 4 real captures of 2 objects (/data/doa-rgbd)" in md
+    assert {art.manifest["inputs"][n]["key"] for n in ("transfer", "transfer2")} == {doa.key, cornell.key}
+    for transfer in (doa, cornell):  # each one's figures, side by side
+        assert (art.path / "figures" / "transfer" / transfer.key / "transfer.png").is_file()
+    sections = runs.generated_sections(outputs, {"report": art.key, "lock": "x", "dataset": "d"}, tmp_path, {}, wanted=())
+    assert "| Tool (/data/doa-rgbd) | 0.5 |" in sections["transfer"] and "cornell-rgbd" in sections["transfer"]
