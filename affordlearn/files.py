@@ -115,10 +115,15 @@ def read_segmented(segment) -> list[str]:
 # --------------------------------------------------------------------------------------------
 # features: features.npz, groups.csv, labels.csv, cnn.npz, codes/<capture>.npz, codebooks.npz
 
-def write_features(folder: Path, X: np.ndarray, captures: list[str], columns: list[str], groups: Iterable) -> None:
-    """``features.npz`` (X, captures, columns) and ``groups.csv`` (group, start, stop, width, point_based)."""
+def write_feature_matrix(folder: Path, X: np.ndarray, captures, columns) -> None:
+    """``features.npz``: X, captures, columns."""
     save_npz(folder / "features.npz", X=X, captures=np.array(captures, dtype=str),
              columns=np.array(columns, dtype=str))
+
+
+def write_features(folder: Path, X: np.ndarray, captures: list[str], columns: list[str], groups: Iterable) -> None:
+    """``features.npz`` (X, captures, columns) and ``groups.csv`` (group, start, stop, width, point_based)."""
+    write_feature_matrix(folder, X, captures, columns)
     with open(folder / "groups.csv", "w", newline="") as f:
         writer = csv.writer(f)
         writer.writerow(["group", "start", "stop", "width", "point_based"])
@@ -259,14 +264,19 @@ def write_codes(folder: Path, capture: str, pixel: np.ndarray, xyz: np.ndarray, 
     save_npz(folder / "codes" / f"{capture}.npz", pixel=pixel, xyz=xyz, **codes)
 
 
+def codes_path(features, capture: str) -> Path:
+    return features.path / "codes" / f"{capture}.npz"
+
+
 def read_codes(features, capture: str, point_groups: Sequence[str]) -> dict[str, np.ndarray] | str:
-    """``xyz`` and the codes of ``point_groups`` of one capture, or the reason they cannot be used."""
-    path = features.path / "codes" / f"{capture}.npz"
+    """``xyz`` (and ``pixel``, when written) and the codes of ``point_groups`` of one capture, or the
+    reason they cannot be used."""
+    path = codes_path(features, capture)
     if not path.is_file():
         return f"{path}: no per-point codes"
     try:
         with np.load(path, allow_pickle=False) as data:
-            arrays = {k: np.asarray(data[k]) for k in ("xyz", *point_groups)}
+            arrays = {k: np.asarray(data[k]) for k in ("xyz", *point_groups, *(["pixel"] if "pixel" in data else []))}
     except (KeyError, ValueError, OSError) as err:
         return f"{path}: cannot read xyz and codes of {', '.join(point_groups)} ({err})"
     n = arrays["xyz"].shape[0]

@@ -35,7 +35,7 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf, open_dict
 
 from affordlearn import artifacts, files
-from affordlearn.capture.io import read_rgb, save_npz, write_png
+from affordlearn.capture.io import read_rgb, write_png
 from affordlearn.errors import AffordlearnError
 from affordlearn.features.vector import FeatureParams
 from affordlearn.parallel import parallel_map
@@ -245,15 +245,15 @@ def merge_shards(cfg: DictConfig, ing: artifacts.Artifact, models: artifacts.Art
         labels_header, labels = None, []
         cols = None
         for art in feats:
-            with np.load(art.file("features.npz"), allow_pickle=False) as npz:
-                if cols is not None and not np.array_equal(cols, npz["columns"]):
-                    raise AffordlearnError(f"{art.path / 'features.npz'}: columns differ from shard 0's")
-                cols = npz["columns"]
-                X.append(npz["X"])
-                names += npz["captures"].astype(str).tolist()
-            if (art.path / "cnn.npz").is_file():
-                with np.load(art.path / "cnn.npz", allow_pickle=False) as npz:
-                    cnn.append(npz["E"])
+            X_part, captures, columns = files.read_feature_matrix(art)
+            if cols is not None and not np.array_equal(cols, columns):
+                raise AffordlearnError(f"{art.path / 'features.npz'}: columns differ from shard 0's")
+            cols = columns
+            X.append(X_part)
+            names += captures.tolist()
+            E = files.load_cnn(art, captures)
+            if E is not None:
+                cnn.append(E)
             labels_header, rows = _csv_rows(art.file("labels.csv"))
             labels += rows
             _copy_tree(art.path / "codes", out.dir / "codes")
@@ -262,10 +262,10 @@ def merge_shards(cfg: DictConfig, ing: artifacts.Artifact, models: artifacts.Art
                     shutil.copyfile(art.file(name), out.dir / name)
                 elif art.file(name).read_bytes() != (out.dir / name).read_bytes():
                     raise AffordlearnError(f"{art.path / name}: differs from shard 0's (shards must share the models)")
-        save_npz(out.dir / "features.npz", X=np.concatenate(X), captures=np.array(names, dtype=str), columns=cols)
+        files.write_feature_matrix(out.dir, np.concatenate(X), names, cols)
         _write_csv(out.dir / "labels.csv", labels_header, labels)
         if cnn:
-            save_npz(out.dir / "cnn.npz", E=np.concatenate(cnn), captures=np.array(names, dtype=str))
+            files.write_cnn(out.dir, np.concatenate(cnn), names)
         for key in ("cnn", "codebooks", "material", "material_classes", "models"):
             if key in feats[0].manifest.get("notes", {}):
                 out.note(key, feats[0].manifest["notes"][key])

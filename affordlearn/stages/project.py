@@ -20,7 +20,7 @@ import cv2
 import numpy as np
 import pandas as pd
 
-from affordlearn import artifacts
+from affordlearn import artifacts, files
 from affordlearn.analysis import figures
 from affordlearn.analysis.projection import (bootstrap_mean_interval, normalise_by_max, part_lift,
                                              point_group_weights, point_importance)
@@ -137,11 +137,11 @@ def measure_lift(affordance: str, parts: list[str], train: artifacts.Artifact, f
         raise AffordlearnError(f"project.part_bound.{affordance}: unknown part(s) {', '.join(unknown)} "
                                f"(truth/part_names.csv lists {', '.join(truth.label_of)})")
     bound = {truth.label_of[p] for p in parts}
-    path = train.path / "models" / f"{affordance}.npz"
-    with np.load(path, allow_pickle=False) as data:
-        if "train" not in data or "L" not in data:
-            raise AffordlearnError(f"{path}: missing arrays train or L")
-        L, train_masks = np.asarray(data["L"], dtype=np.float64), np.asarray(data["train"], dtype=bool)
+    path = files.model_path(train, affordance)
+    model = files.read_model(train, affordance, ("L", "train"))
+    if model is None:
+        raise AffordlearnError(f"{path}: missing (the affordance has a transform)")
+    L, train_masks = np.asarray(model["L"], dtype=np.float64), np.asarray(model["train"], dtype=bool)
     if train_masks.shape != (L.shape[0], len(feature_captures)):
         raise AffordlearnError(f"{path}: train masks {train_masks.shape} do not match {L.shape[0]} splits x "
                                f"{len(feature_captures)} captures")
@@ -158,8 +158,7 @@ def measure_lift(affordance: str, parts: list[str], train: artifacts.Artifact, f
             arrays = codes.get(c)
             if isinstance(arrays, str):
                 continue
-            with np.load(codes.features.path / "codes" / f"{c}.npz", allow_pickle=False) as data:
-                pixel = np.asarray(data["pixel"]) if "pixel" in data else None
+            pixel = arrays.get("pixel")
             part_labels = truth.labels_at(c, pixel) if pixel is not None else None
             if part_labels is None:
                 continue
@@ -248,7 +247,7 @@ def run(cfg) -> artifacts.Artifact:
                 try:
                     importance = normalise_by_max(point_importance({g: arrays[g] for g in point_groups}, group_weights))
                 except ValueError as err:
-                    out.skip(f"{affordance}/{capture}", f"{features.path / 'codes' / (capture + '.npz')}: {err}")
+                    out.skip(f"{affordance}/{capture}", f"{files.codes_path(features, capture)}: {err}")
                     continue
                 image = render_importance(rgb, arrays["xyz"], importance, intrinsics,
                                           radius=settings.splat_radius, brightness=float(settings.brightness), margin=float(settings.margin),
@@ -273,8 +272,7 @@ def run(cfg) -> artifacts.Artifact:
             out.note("lift", "no synth part labels upstream (real data, or a synth artifact without truth/part_names.csv)")
         elif bound:
             confidence = float(settings.lift_confidence)
-            with np.load(features.file("features.npz"), allow_pickle=False) as data:
-                feature_captures = np.asarray(data["captures"]).astype(str)
+            feature_captures = files.read_feature_matrix(features)[1]
             lift_rows = []
             for index, affordance in enumerate(bound):
                 if affordance not in transforms:
