@@ -429,3 +429,20 @@ def write_frame(path: Path, frame: pd.DataFrame, index: bool = False) -> None:
 def read_affordance_rows(path: Path) -> list[str]:
     """The ``affordance`` column of a table written by an analysis stage, in its order."""
     return list(pd.read_csv(path)["affordance"].astype(str))
+
+
+#: The tables the reporting code (report, seeds, readme-tables) reads from other stages' artifacts.
+TABLES = ("table1.csv", "ablation.csv", "group_weights.csv", "divergences.csv", "rendered.csv", "lift.csv",
+          "transfer.csv", "leave_one_object_out.csv", "seeds.csv")
+
+
+def read_table(artifact, name: str, optional: bool = False, **read_csv: Any) -> pd.DataFrame | None:
+    """The table ``name`` (one of :data:`TABLES`) of ``artifact``; ``optional``: None when it has none
+    (e.g. ``ablation.csv`` of an evaluate run without ``ablation=true``)."""
+    if name not in TABLES:
+        raise ValueError(f"{name}: not a table of the file contract ({', '.join(TABLES)})")
+    path = artifact.path / name
+    if optional and not path.is_file():
+        return None
+    return pd.read_csv(artifact.file(name), **read_csv)
+

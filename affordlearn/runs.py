@@ -207,14 +207,13 @@ def leave_one_object_out_sentence(transfer: artifacts.Artifact) -> str:
     From the artifact's CSV at full precision, through the helper that writes the table's range
     row, so the README and the table round the same numbers once.
     """
-    import pandas as pd
-
+    from affordlearn import files  # here, not at the top: `affordlearn <command>` starts without pandas
     from affordlearn.evaluation.transfer import TRANSFER_METHODS, leave_one_object_out_ranges
 
-    path = transfer.path / "leave_one_object_out.csv"
-    if not path.exists():
+    table = files.read_table(transfer, "leave_one_object_out.csv", optional=True, keep_default_na=False,
+                             na_values=["nan"])
+    if table is None:
         return ""
-    table = pd.read_csv(path, keep_default_na=False, na_values=["nan"])
     methods = [m for m in TRANSFER_METHODS if f"{m}_auc" in table.columns]
     ranges = leave_one_object_out_ranges(table, methods)
     described = [f"{TRANSFER_METHODS[m]} {r[0]:.3f}-{r[1]:.3f}" for m, r in ranges.items() if r is not None]

@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from affordlearn import artifacts
+from affordlearn import artifacts, files
 from affordlearn.errors import AffordlearnError
 from affordlearn.evaluation.paper import METHODS, PAPER_AVERAGE, PAPER_AVERAGE_KEPT_PERCENT
 
@@ -19,7 +19,7 @@ def transfer_columns(transfer: artifacts.Artifact) -> dict:
     """Every method's mean F1 and ROC AUC over the real captures' affordances (``transfer.csv``'s average row)."""
     from affordlearn.evaluation.transfer import TRANSFER_METHODS
 
-    table = pd.read_csv(transfer.file("transfer.csv"))
+    table = files.read_table(transfer, "transfer.csv")
     average = table[table["affordance"] == "average"]
     if len(average) != 1:
         raise AffordlearnError(f"{transfer.path / 'transfer.csv'}: no single 'average' row")
@@ -34,7 +34,7 @@ def transfer_columns(transfer: artifacts.Artifact) -> dict:
 
 def seed_row(seed: int, evaluate: artifacts.Artifact) -> dict:
     """The averages of one seed's Table 1 (and ablation, when evaluate ran it)."""
-    table = pd.read_csv(evaluate.file("table1.csv"))
+    table = files.read_table(evaluate, "table1.csv")
     average = table[table["affordance"] == "average"]
     if len(average) != 1:
         raise AffordlearnError(f"{evaluate.path / 'table1.csv'}: no single 'average' row")
@@ -48,16 +48,16 @@ def seed_row(seed: int, evaluate: artifacts.Artifact) -> dict:
         row[f"lmca_minus_{method}_f1"] = row["lmca_f1"] - row[f"{method}_f1"]
     finite = {m: row[f"{m}_f1"] for m in METHODS if np.isfinite(row[f"{m}_f1"])}
     row["lmca_best"] = bool(finite) and max(finite, key=finite.get) == "lmca"
-    ablation = evaluate.path / "ablation.csv"
-    if ablation.is_file():
-        for _, r in pd.read_csv(ablation).iterrows():
+    ablation = files.read_table(evaluate, "ablation.csv", optional=True)
+    if ablation is not None:
+        for _, r in ablation.iterrows():
             row[f"ablation_d{int(r['d'])}_f1"] = float(r["mean_f1"])
     return row
 
 
 def transfer_spread_text(seeds: artifacts.Artifact) -> str:
     """A sentence saying what the spread's ``transfer_*`` rows are ("" when it has none)."""
-    if "transfer_key" not in pd.read_csv(seeds.file("seeds.csv"), nrows=0).columns:
+    if "transfer_key" not in files.read_table(seeds, "seeds.csv", nrows=0).columns:
         return ""
     return (" The `transfer_<method>_{f1,auc}` rows are the synthetic-to-real table's mean F1 and ROC AUC on the "
             "real captures, each seed's synthetic training scored on the same real folder.")

@@ -10,7 +10,7 @@ import logging
 import time
 from pathlib import Path
 
-from affordlearn import artifacts
+from affordlearn import artifacts, files
 from affordlearn.analysis import claims as checks
 from affordlearn.analysis import report as doc
 from affordlearn.analysis.seeds import transfer_spread_text
@@ -33,12 +33,6 @@ def _finished(art: artifacts.Artifact) -> str:
 def _compact(config: dict) -> str:
     text = json.dumps(config, sort_keys=True, separators=(",", ":"), default=str)
     return text.replace("|", "\\|")
-
-
-def _sorted_rows(frame_path: Path) -> list[str]:
-    import pandas as pd
-
-    return list(pd.read_csv(frame_path)["affordance"].astype(str))
 
 
 class _Figures:
@@ -112,8 +106,6 @@ def significance_sentences(table1, alpha: float) -> str:
 
 
 def _classification(evaluate: artifacts.Artifact) -> list[doc.Block]:
-    import pandas as pd
-
     alpha = _alpha(evaluate)
     blocks = _opening("1. Affordance classification (Table 1)",
         "F1 \u00b1 its standard error and accuracy (%) averaged over the test sides of the seeded 70/30 splits; LMCA-R "
@@ -123,7 +115,7 @@ def _classification(evaluate: artifacts.Artifact) -> list[doc.Block]:
         "significant difference to LMCA-R at alpha = " + f"{alpha}" + " (down: LMCA-R better; up: LMCA-R worse) by the "
         "corrected resampled t-test over the splits; on the Average row by the Wilcoxon signed-rank test over affordances.")
     blocks.append(doc.table(evaluate.file("table1.md").read_text(), f"Table 1 (evaluate artifact {evaluate.key})"))
-    blocks.append(doc.paragraph(significance_sentences(pd.read_csv(evaluate.file("table1.csv")), alpha)))
+    blocks.append(doc.paragraph(significance_sentences(files.read_table(evaluate, "table1.csv"), alpha)))
     blocks.append(doc.heading("Side by side with the paper", 3))
     blocks.append(doc.table(evaluate.file("paper_comparison.md").read_text(), "Ours next to the paper's Table 1"))
     ablation = evaluate.path / "ablation.md"
@@ -140,7 +132,7 @@ def _selection(select: artifacts.Artifact, figures: _Figures) -> list[doc.Block]
         "normalised weights and the uniform distribution (0 = weight spread evenly inside the group).")
     blocks.append(figures.of(select, "figures/overview.png",
                              "Share of the transform's magnitude per feature group, all affordances"))
-    blocks += _per_affordance_figures(figures, select, _sorted_rows(select.file("group_weights.csv")),
+    blocks += _per_affordance_figures(figures, select, list(files.read_table(select, "group_weights.csv")["affordance"].astype(str)),
                                       "per-group weight and KL to uniform")
     return blocks
 
@@ -177,13 +169,11 @@ def _association(associate: artifacts.Artifact, figures: _Figures) -> list[doc.B
 
 
 def _projection(project: artifacts.Artifact, figures: _Figures) -> list[doc.Block]:
-    import pandas as pd
-
     blocks = _opening("4. Feature projection (Fig. 5)",
         "The weights of the point-based groups (gradient and brightness histograms, colour quantisation, FPFH) are "
         "renormalised; each object point's importance is the sum of the weights of the bins/codewords it fell in, "
         "divided by the maximum over the object: blue = 0, red = maximum, over the dimmed colour image.")
-    rendered = pd.read_csv(project.file("rendered.csv")) if (project.path / "rendered.csv").is_file() else None
+    rendered = files.read_table(project, "rendered.csv", optional=True)
     affordances = [] if rendered is None else list(dict.fromkeys(rendered["affordance"].astype(str)))
     blocks += _per_affordance_figures(figures, project, affordances, "per-point importance on positive objects")
     if not affordances:
@@ -215,16 +205,14 @@ def _seed_stability(seeds: artifacts.Artifact, figures: _Figures) -> list[doc.Bl
 
 
 def _checklist(inputs: dict, seeds: artifacts.Artifact | None, trained_on: str) -> list[doc.Block]:
-    import pandas as pd
-
     evaluate, select, associate, project = (inputs[s] for s in INPUT_STAGES)
     alpha = _alpha(evaluate)
-    table1 = pd.read_csv(evaluate.file("table1.csv"))
-    ablation = pd.read_csv(evaluate.path / "ablation.csv") if (evaluate.path / "ablation.csv").is_file() else None
-    divergences = pd.read_csv(associate.path / "divergences.csv") if (associate.path / "divergences.csv").is_file() else None
-    group_weights = pd.read_csv(select.file("group_weights.csv"), index_col="affordance")
-    lift = pd.read_csv(project.path / "lift.csv") if (project.path / "lift.csv").is_file() else None
-    per_seed = pd.read_csv(seeds.file("seeds.csv")) if seeds is not None else None
+    table1 = files.read_table(evaluate, "table1.csv")
+    ablation = files.read_table(evaluate, "ablation.csv", optional=True)
+    divergences = files.read_table(associate, "divergences.csv", optional=True)
+    group_weights = files.read_table(select, "group_weights.csv", index_col="affordance")
+    lift = files.read_table(project, "lift.csv", optional=True)
+    per_seed = files.read_table(seeds, "seeds.csv") if seeds is not None else None
     n_affordances = int(associate.manifest.get("counts", {}).get("affordances", len(group_weights)))
     claims = [checks.best_average(table1, alpha, per_seed), checks.kept_share(table1, per_seed),
               checks.d3_loses_nothing(ablation, alpha),
