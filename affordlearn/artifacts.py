@@ -393,11 +393,13 @@ def is_synthetic(outputs_root: str | Path, art: Artifact) -> bool:
     return dataset_of(outputs_root, art).startswith("synth ")
 
 
-def default_settings(art: Artifact) -> bool:
-    """Whether ``art`` was made with its stage's settings as conf/<stage>.yaml gives them: every
-    key the artifact records that the stage's config has holds the YAML's value."""
-    defaults = effective_config(stage_defaults(art.stage))
-    return all(defaults[k] == v for k, v in art.config.items() if k in defaults)
+def default_settings(art: Artifact, given: Mapping | None = None) -> bool:
+    """Whether ``art`` was made with the settings this command gives: every key the artifact records
+    holds the command's own value of that key (``given``, e.g. ``seed``), else, when its stage's
+    config has the key, the value conf/<stage>.yaml gives it."""
+    expected = effective_config(stage_defaults(art.stage))
+    expected.update({k: v for k, v in effective_config(given or {}).items() if k in art.config})
+    return all(expected[k] == v for k, v in art.config.items() if k in expected)
 
 
 @functools.lru_cache(maxsize=None)
@@ -415,8 +417,8 @@ def stage_defaults(stage: str) -> dict:
         return _plain(compose(config_name=stage))
 
 
-def _describe(outputs_root: str | Path, art: Artifact) -> str:
-    settings = "default settings" if default_settings(art) else "other settings"
+def _describe(outputs_root: str | Path, art: Artifact, given: Mapping | None) -> str:
+    settings = "default settings" if default_settings(art, given) else "other settings"
     return f"{art.key} ({dataset_of(outputs_root, art)}, {settings})"
 
 
@@ -458,7 +460,7 @@ def resolve_input(cfg: Mapping, stage: str, required: bool = True, built_from: A
             if found and required:
                 raise AffordlearnError(f"{found[0].path}: {failure(found[0])}; give another with {override}=<key>")
             return _none_found(outputs_root, stage, lineage, required)
-        art = choose(outputs_root, stage, usable, lineage, override)
+        art = choose(outputs_root, stage, usable, lineage, override, given=cfg)
     why = failure(art)
     if why is not None:
         raise AffordlearnError(f"{art.path}: {why}; give another with {override}=<key>")
@@ -472,19 +474,21 @@ def _none_found(outputs_root, stage: str, lineage: str, required: bool) -> None:
     return None
 
 
-def choose(outputs_root: str | Path, stage: str, candidates: list[Artifact], lineage: str, override: str) -> Artifact:
+def choose(outputs_root: str | Path, stage: str, candidates: list[Artifact], lineage: str, override: str,
+           given: Mapping | None = None) -> Artifact:
     """The one of ``candidates`` (same lineage) to take by default: the only one, else the only one
-    with the stage's default settings; otherwise the one-line refusal naming them and ``override``
-    (a key such as ``inputs.transfer``, or the whole remedy when it has a space)."""
+    with the default settings (:func:`default_settings`: the command's ``given`` values, else the
+    YAML's); otherwise the one-line refusal naming them and ``override`` (a key such as
+    ``inputs.transfer``, or the whole remedy when it has a space)."""
     if len(candidates) == 1:
         return candidates[0]
-    default = [a for a in candidates if default_settings(a)]
+    default = [a for a in candidates if default_settings(a, given)]
     if len(default) == 1:
         return default[0]
     raise AffordlearnError(
         f"{Path(outputs_root) / stage}: {len(candidates)} {stage} artifacts{lineage}, "
         f"{'none' if not default else len(default)} with the default settings: "
-        + ", ".join(_describe(outputs_root, a) for a in candidates)
+        + ", ".join(_describe(outputs_root, a, given) for a in candidates)
         + (f"; {override}" if " " in override else f"; choose one with {override}=<key>"))
 
 

@@ -220,3 +220,13 @@ def test_on_error_fail_refuses_a_reused_artifact_that_skipped_items(tmp_path):
     assert artifacts.produce(_cfg(tmp_path), "ingest", config={}, build=lambda o: None).key == made.key
     with pytest.raises(AffordlearnError, match="on_error=fail but this reused ingest artifact skipped 1 item"):
         artifacts.produce(_cfg(tmp_path, on_error="fail"), "ingest", config={}, build=lambda o: None)
+
+
+def test_the_commands_own_settings_pick_among_synthetic_models(tmp_path):
+    # `make paper-tables SEED=1` after the seed-0 run: its transfer scores the seed-1 model
+    seed0 = _train(tmp_path, _synthetic_features(tmp_path, seed=0), {"seed": 0})
+    seed1 = _train(tmp_path, _synthetic_features(tmp_path, seed=1), {"seed": 1})
+    for seed, expected in ((1, seed1), (0, seed0)):
+        assert artifacts.resolve_input(_cfg(tmp_path, seed=seed), "train", synthetic=True).key == expected.key
+    with pytest.raises(AffordlearnError, match="2 train artifacts made from synthetic captures, none with the default"):
+        artifacts.resolve_input(_cfg(tmp_path, seed=2), "train", synthetic=True)

@@ -246,7 +246,8 @@ def transfers_of(cfg, train: artifacts.Artifact) -> list[artifacts.Artifact]:
     by_dataset: dict[str, list[artifacts.Artifact]] = {}
     for art in artifacts.made_from(outputs_root, "transfer", train):
         by_dataset.setdefault(real_dataset(art), []).append(art)
-    return [artifacts.choose(outputs_root, "transfer", found, f" of train {train.key} on {dataset}", "inputs.transfer")
+    return [artifacts.choose(outputs_root, "transfer", found, f" of train {train.key} on {dataset}", "inputs.transfer",
+                             given=cfg)
             for dataset, found in sorted(by_dataset.items())]
 
 
