@@ -95,6 +95,10 @@ def test_a_group_meant_to_be_added_is_no_unknown_key():
 
 
 @pytest.mark.parametrize("stage, override, expected", [
+    ("extract", "segment.mask_source=depth", "segment.mask_source=depth: must be one of auto, plane, dataset"),
+    ("extract", "segment.table_surface=flat", "segment.table_surface=flat: must be one of quadratic, plane"),
+    ("extract", "ingest.layout=ycb", "ingest.layout=ycb: must be one of folder, bop"),
+    ("ingest", "ingest.labels=names", "ingest.labels=names: must be one of file, category, parts"),
     ("predict", "lmca_score=sof", "lmca_score=sof: must be one of vote, soft"),
     ("predict", "threshold=1.5", "threshold=1.5: must be a number in the closed interval [0, 1]"),
     ("transfer", "lmca_score=sof", "lmca_score=sof: must be one of vote, soft"),

@@ -43,8 +43,6 @@ def find_captures(root: Path, icfg: DictConfig):
     if layout == "bop":
         names = OmegaConf.to_container(icfg.bop.object_names, resolve=True) if icfg.bop.object_names else {}
         return discover_bop(root, str(icfg.bop.split), names)
-    if layout != "folder":
-        raise AffordlearnError(f"ingest.layout: '{layout}' is not one of folder, bop")
     if icfg.index_file:
         index_file = root / str(icfg.index_file)
         if not index_file.is_file():
@@ -79,8 +77,6 @@ def read_object_labels(root: Path, icfg: DictConfig, captures) -> tuple[Labels |
         if not icfg.get("mask_pattern"):
             raise AffordlearnError("ingest.labels=parts needs ingest.mask_pattern (the part label files)")
         return None, labels_path
-    if source != "file":
-        raise AffordlearnError(f"ingest.labels: '{source}' is not one of file, category, parts")
     if icfg.require_labels or labels_path.exists():
         cols = list(icfg.affordance_columns) if icfg.affordance_columns is not None else None
         return read_labels(labels_path, cols), labels_path

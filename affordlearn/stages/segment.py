@@ -156,9 +156,7 @@ def capture_tasks(cfg: DictConfig, intrinsics: dict, rows: list[dict[str, str]],
     dataset mask (``segment.mask_source=dataset``)."""
     kwargs = segment_kwargs(cfg.segment, int(cfg.seed))
     thumb_width = int(cfg.segment.contact_sheet.thumb_width)
-    mask_source = str(cfg.segment.get("mask_source", "auto"))
-    if mask_source not in ("auto", "plane", "dataset"):
-        raise AffordlearnError(f"segment.mask_source: '{mask_source}' is not one of auto, plane, dataset")
+    mask_source = str(cfg.segment.get("mask_source", "auto"))  # its values: config_check.RULES
     tasks, unmasked = [], []
     for r in rows:
         mask = str(root / r["mask"]) if r.get("mask") and mask_source != "plane" else None
