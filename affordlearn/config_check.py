@@ -117,6 +117,18 @@ def one_of_named(module: str, name: str) -> Callable[[Any], None]:
     return check
 
 
+def or_null(check: Callable[[Any], None], meaning: str) -> Callable[[Any], None]:
+    """``check``, or null (``meaning``: what null does, said in the message)."""
+    def checked(value):
+        if value is None:
+            return
+        try:
+            check(value)
+        except ValueError as err:
+            raise ValueError(f"{err} or null ({meaning})") from None
+    return checked
+
+
 def text_or_null(value):
     if value is not None and not isinstance(value, str):
         raise ValueError("must be a name or null")
@@ -147,6 +159,8 @@ RULES: dict[str, Callable[[Any], None]] = {
     "split.cv_folds": integer(2),
     "split.group_by": text_or_null,
     "shared_groups.group_by": text_or_null,
+    "shared_groups.max_shift_auc": or_null(number(0.5, 1.0), "off"),
+    "features.fit_sample": or_null(integer(1), "every capture"),
     "evaluate.knn_neighbors": integer(1),
     "evaluate.pca_max_components": integer(0),
     "evaluate.svm_c": number(0.0, open_low=True),
@@ -265,12 +279,15 @@ _KIND_ALLOWED = {"bool": "must be true or false", "int": "must be an integer", "
 def check_types(tree: Mapping, defaults: Mapping, prefix: str = "") -> None:
     """Every value of ``tree`` has the kind of the stage's default for the same key.
 
-    Keys the defaults do not have (``+key=...`` additions, optional groups) are not checked here.
+    Keys the defaults do not have (``+key=...`` additions, optional groups) are not checked here,
+    nor null where :data:`RULES` has the key (its rule says whether null is allowed).
     """
     for key, default in defaults.items():
         if key not in tree or key == "hydra":
             continue
         value, name = tree[key], f"{prefix}{key}"
+        if value is None and name in RULES:
+            continue
         kind = _kind(default)
         if kind == "mapping" and isinstance(value, Mapping):
             check_types(value, default, f"{name}.")

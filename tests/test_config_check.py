@@ -86,6 +86,18 @@ def test_a_typo_gets_no_hint_to_add_it(capsys, tmp_path):
     assert "+split.grup_by" not in err
 
 
+def test_null_where_the_yaml_says_what_null_does():
+    from affordlearn.config_check import preflight
+
+    assert preflight("extract", ["features.fit_sample=null"]) is None  # every capture
+    assert preflight("transfer", ["captures=x", "shared_groups.max_shift_auc=null", "shared_groups.group_by=null"]) is None
+    assert preflight("transfer", ["captures=x", "shared_groups.max_shift_auc=0.3"]) == (
+        "shared_groups.max_shift_auc=0.3: must be a number in the closed interval [0.5, 1] or null (off)")
+    assert preflight("extract", ["features.fit_sample=0"]) == (
+        "features.fit_sample=0: must be an integer >= 1 or null (every capture)")
+    assert preflight("segment", ["segment.voxel_m=null"]) == "segment.voxel_m=null: must be a number (default 0.01)"
+
+
 def test_a_group_meant_to_be_added_is_no_unknown_key():
     from affordlearn.config_check import preflight
 
