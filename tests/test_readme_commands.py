@@ -76,3 +76,12 @@ def test_a_wrong_key_fails_composition():
     with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
         with pytest.raises(Exception, match="plane_distance_m"):
             compose(stage, overrides=overrides, return_hydra_config=True)
+
+
+@pytest.mark.parametrize("command", [c for c in COMMAND_LINES if c.split()[1] in STAGES])
+def test_every_readme_command_passes_the_stages_preflight(command):
+    """What the stage itself checks before any work: a `+key=` typo or a bad value in the README fails here."""
+    from affordlearn.config_check import preflight
+
+    stage, overrides = overrides_of(command)
+    assert preflight(stage, overrides) is None, command
