@@ -459,7 +459,7 @@ def resolve_input(cfg: Mapping, stage: str, required: bool = True, built_from: A
         if not usable:
             if found and required:
                 raise AffordlearnError(f"{found[0].path}: {failure(found[0])}; give another with {override}=<key>")
-            return _none_found(outputs_root, stage, lineage, required)
+            return _none_found(outputs_root, stage, lineage, required, override)
         art = choose(outputs_root, stage, usable, lineage, override, given=cfg)
     why = failure(art)
     if why is not None:
@@ -467,10 +467,11 @@ def resolve_input(cfg: Mapping, stage: str, required: bool = True, built_from: A
     return art
 
 
-def _none_found(outputs_root, stage: str, lineage: str, required: bool) -> None:
+def _none_found(outputs_root, stage: str, lineage: str, required: bool, override: str | None = None) -> None:
     if required:
+        name = f" (or name another: {override}=<key>)" if override else ""
         raise AffordlearnError(
-            f"{Path(outputs_root) / stage}: no complete {stage} artifact{lineage}; run `affordlearn {stage}` first")
+            f"{Path(outputs_root) / stage}: no complete {stage} artifact{lineage}; run `affordlearn {stage}` first{name}")
     return None
 
 
