@@ -408,7 +408,9 @@ def stage_defaults(stage: str) -> dict:
     from hydra import compose, initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
 
-    conf = PACKAGE_ROOT / "conf"
+    from affordlearn.stages._common import CONF_DIR  # which also registers the lmca group
+
+    conf = Path(CONF_DIR)
     if not (conf / f"{stage}.yaml").is_file():
         return {}
     if GlobalHydra.instance().is_initialized():
