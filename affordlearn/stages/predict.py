@@ -41,7 +41,6 @@ MODEL_ARRAYS = ("L", "scaler_mean", "scaler_scale", "train", "y", "status", "cap
 def resolve_model(cfg: DictConfig) -> artifacts.Artifact:
     """``model=``: a train artifact key, a train artifact folder, or (null) the latest one."""
     model = cfg.get("model")
-    outputs_root = cfg.get("outputs_root", "outputs")
     if model is None:
         return artifacts.resolve_input(cfg, "train", synthetic=True, option="model")
     folder = Path(str(model)).expanduser()
