@@ -28,7 +28,7 @@ from affordlearn.analysis.render import render_importance
 from affordlearn.analysis.selection import column_magnitudes, mean_normalised_weights
 from affordlearn.evaluation.tables import Cell, render_markdown
 from affordlearn.errors import AffordlearnError
-from affordlearn.files import dataset_root, read_codes, read_columns, read_groups, read_intrinsics, read_labels
+from affordlearn.files import read_codes, read_columns, read_groups, read_intrinsics, read_labels
 from affordlearn.stages._analysis import save_figure, trained_affordances
 from affordlearn.text import display_name
 from affordlearn.stages._common import hydra_stage
@@ -36,12 +36,10 @@ from affordlearn.stages._common import hydra_stage
 
 def _colour_paths(ingest: artifacts.Artifact) -> dict[str, str]:
     """capture -> absolute path of its colour image (``index.csv`` rgb relative to the dataset root)."""
-    root = dataset_root(ingest)
-    index_path = ingest.file("index.csv")
-    index = pd.read_csv(index_path, dtype={"capture": str, "rgb": str})
-    if not {"capture", "rgb"} <= set(index.columns):
-        raise AffordlearnError(f"{index_path}: missing column capture or rgb")
-    return {c: str(root / p) for c, p in zip(index["capture"], index["rgb"])}
+    rows, root = files.read_index(ingest)
+    if rows and not {"capture", "rgb"} <= set(rows[0]):
+        raise AffordlearnError(f"{ingest.path / 'index.csv'}: missing column capture or rgb")
+    return {r["capture"]: str(root / r["rgb"]) for r in rows}
 
 
 class _Codes:
