@@ -55,6 +55,8 @@ def inventory(outputs_root: str | Path) -> list[dict]:
             status = "complete" + (f", {art.manifest['purpose']}" if art.manifest.get("purpose") else "")
             if latest is not None and art.key == latest.key:
                 status += ", latest"
+            if artifacts.failure(art) is not None:
+                status += ", failed (never an input)"
             rows.append({"stage": stage, "key": art.key, "dataset": artifacts.dataset_of(root, art),
                          "finished": _when(float(art.manifest.get("timings", {}).get("finished_unix", 0.0))),
                          "used": _when(artifacts.last_used(art)), "status": status,

@@ -191,6 +191,10 @@ def test_a_failed_train_is_never_an_input_and_the_refusal_names_its_cause(tmp_pa
     with pytest.raises(AffordlearnError, match=re.escape(cause)):
         artifacts.resolve_input(_cfg(tmp_path, inputs={"train": failed.key}), "train")
     assert artifacts.resolve_input(_cfg(tmp_path), "train", synthetic=True).key == good.key  # passed over
+    from affordlearn.runs import inventory
+
+    status = {r["key"]: r["status"] for r in inventory(tmp_path) if r["stage"] == "train"}
+    assert status == {good.key: "complete", failed.key: "complete, latest, failed (never an input)"}
 
 
 def test_several_candidates_of_one_lineage_take_the_default_settings_or_are_refused(tmp_path):
