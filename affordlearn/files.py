@@ -115,10 +115,15 @@ def read_segmented(segment) -> list[str]:
 # --------------------------------------------------------------------------------------------
 # features: features.npz, groups.csv, labels.csv, cnn.npz, codes/<capture>.npz, codebooks.npz
 
-def write_features(folder: Path, X: np.ndarray, captures: list[str], columns: list[str], groups: Iterable) -> None:
-    """``features.npz`` (X, captures, columns) and ``groups.csv`` (group, start, stop, width, point_based)."""
+def write_feature_matrix(folder: Path, X: np.ndarray, captures, columns) -> None:
+    """``features.npz``: X, captures, columns."""
     save_npz(folder / "features.npz", X=X, captures=np.array(captures, dtype=str),
              columns=np.array(columns, dtype=str))
+
+
+def write_features(folder: Path, X: np.ndarray, captures: list[str], columns: list[str], groups: Iterable) -> None:
+    """``features.npz`` (X, captures, columns) and ``groups.csv`` (group, start, stop, width, point_based)."""
+    write_feature_matrix(folder, X, captures, columns)
     with open(folder / "groups.csv", "w", newline="") as f:
         writer = csv.writer(f)
         writer.writerow(["group", "start", "stop", "width", "point_based"])
@@ -259,14 +264,19 @@ def write_codes(folder: Path, capture: str, pixel: np.ndarray, xyz: np.ndarray, 
     save_npz(folder / "codes" / f"{capture}.npz", pixel=pixel, xyz=xyz, **codes)
 
 
+def codes_path(features, capture: str) -> Path:
+    return features.path / "codes" / f"{capture}.npz"
+
+
 def read_codes(features, capture: str, point_groups: Sequence[str]) -> dict[str, np.ndarray] | str:
-    """``xyz`` and the codes of ``point_groups`` of one capture, or the reason they cannot be used."""
-    path = features.path / "codes" / f"{capture}.npz"
+    """``xyz`` (and ``pixel``, when written) and the codes of ``point_groups`` of one capture, or the
+    reason they cannot be used."""
+    path = codes_path(features, capture)
     if not path.is_file():
         return f"{path}: no per-point codes"
     try:
         with np.load(path, allow_pickle=False) as data:
-            arrays = {k: np.asarray(data[k]) for k in ("xyz", *point_groups)}
+            arrays = {k: np.asarray(data[k]) for k in ("xyz", *point_groups, *(["pixel"] if "pixel" in data else []))}
     except (KeyError, ValueError, OSError) as err:
         return f"{path}: cannot read xyz and codes of {', '.join(point_groups)} ({err})"
     n = arrays["xyz"].shape[0]
@@ -419,3 +429,20 @@ def write_frame(path: Path, frame: pd.DataFrame, index: bool = False) -> None:
 def read_affordance_rows(path: Path) -> list[str]:
     """The ``affordance`` column of a table written by an analysis stage, in its order."""
     return list(pd.read_csv(path)["affordance"].astype(str))
+
+
+#: The tables the reporting code (report, seeds, readme-tables) reads from other stages' artifacts.
+TABLES = ("table1.csv", "ablation.csv", "group_weights.csv", "divergences.csv", "rendered.csv", "lift.csv",
+          "transfer.csv", "leave_one_object_out.csv", "seeds.csv")
+
+
+def read_table(artifact, name: str, optional: bool = False, **read_csv: Any) -> pd.DataFrame | None:
+    """The table ``name`` (one of :data:`TABLES`) of ``artifact``; ``optional``: None when it has none
+    (e.g. ``ablation.csv`` of an evaluate run without ``ablation=true``)."""
+    if name not in TABLES:
+        raise ValueError(f"{name}: not a table of the file contract ({', '.join(TABLES)})")
+    path = artifact.path / name
+    if optional and not path.is_file():
+        return None
+    return pd.read_csv(artifact.file(name), **read_csv)
+

@@ -3,7 +3,8 @@
 - :func:`inventory` / :func:`format_inventory`: ``affordlearn list``, every artifact by stage
   with its key, dataset, time, status and what it consumed.
 - :func:`run_lock` / :func:`write_lock`: ``affordlearn lock`` (the last step of
-  ``make paper-tables``), one JSON file naming every artifact key behind a report.
+  ``make paper-tables``, into ``outputs/``; ``make lock`` writes the tracked
+  ``paper-tables.lock.json``), one JSON file naming every artifact key behind a report.
 - :func:`rewrite_readme`: ``affordlearn readme-tables`` (``make readme-tables``), the tables and
   figures of the README and of the results page beside it (``docs/RESULTS.md``) replaced by those
   of the locked report, between ``<!-- readme-tables:<name> begin -->`` and
@@ -59,6 +60,8 @@ def inventory(outputs_root: str | Path) -> list[dict]:
             status = "complete" + (f", {art.manifest['purpose']}" if art.manifest.get("purpose") else "")
             if latest is not None and art.key == latest.key:
                 status += ", latest"
+            if artifacts.failure(art) is not None:
+                status += ", failed (never an input)"
             rows.append({"stage": stage, "key": art.key, "dataset": artifacts.dataset_of(root, art),
                          "finished": _when(float(art.manifest.get("timings", {}).get("finished_unix", 0.0))),
                          "used": _when(artifacts.last_used(art)), "status": status,
@@ -119,7 +122,7 @@ def read_lock(path: str | Path) -> dict:
     try:
         lock = json.loads(path.read_text())
     except FileNotFoundError:
-        raise AffordlearnError(f"{path}: no lock file; run `make paper-tables` (it ends with `affordlearn lock`)") from None
+        raise AffordlearnError(f"{path}: no lock file; run `make paper-tables`, then `make lock` (`affordlearn lock file={path}`)") from None
     except (OSError, ValueError) as err:
         raise AffordlearnError(f"{path}: not a readable lock file ({err})") from None
     if not isinstance(lock, dict) or lock.get("format") != LOCK_FORMAT or "report" not in lock:
@@ -175,14 +178,15 @@ def generated_sections(outputs_root: str | Path, lock: Mapping, readme_dir: Path
     if (evaluate.path / "ablation.md").is_file():
         sections["ablation"] = (evaluate.path / "ablation.md").read_text()
     seeds = inputs.get("seeds")
-    from affordlearn.stages.seeds import transfer_spread_text
+    from affordlearn.analysis.seeds import transfer_spread_text
     sections["seeds"] = NO_SEED_SWEEP if seeds is None else (
         f"Table 1 averages over seeds {', '.join(str(s) for s in seeds.config.get('seeds', []))} "
         f"(seeds artifact `{seeds.key}`; `make paper-tables-seeds`): mean \u00b1 sample sd, range, and the paper's "
         f"value.{transfer_spread_text(seeds)}\n\n" + seeds.file("spread.md").read_text())
-    transfer = inputs.get("transfer")
-    sections["transfer"] = NO_TRANSFER if transfer is None else transfer_section(transfer)
-    sections["transfer-average"] = NO_TRANSFER if transfer is None else transfer_average_section(transfer)
+    transfers = [art for art in inputs.values() if art.stage == "transfer"]  # one per real dataset
+    sections["transfer"] = "\n".join(transfer_section(t) for t in transfers) if transfers else NO_TRANSFER
+    sections["transfer-average"] = ("\n".join(transfer_average_section(t) for t in transfers) if transfers
+                                    else NO_TRANSFER)
     if select is not None and figures.get("select") and "figure-select" in wanted:
         name = str(figures["select"])
         rel = _copy_figure(select.file(f"figures/{name}.png"), readme_dir, f"docs/img/select_{name}.png")
@@ -232,14 +236,13 @@ def leave_one_object_out_sentence(transfer: artifacts.Artifact) -> str:
     From the artifact's CSV at full precision, through the helper that writes the table's range
     row, so the README and the table round the same numbers once.
     """
-    import pandas as pd
-
+    from affordlearn import files  # here, not at the top: `affordlearn <command>` starts without pandas
     from affordlearn.evaluation.transfer import TRANSFER_METHODS, leave_one_object_out_ranges
 
-    path = transfer.path / "leave_one_object_out.csv"
-    if not path.exists():
+    table = files.read_table(transfer, "leave_one_object_out.csv", optional=True, keep_default_na=False,
+                             na_values=["nan"])
+    if table is None:
         return ""
-    table = pd.read_csv(path, keep_default_na=False, na_values=["nan"])
     methods = [m for m in TRANSFER_METHODS if f"{m}_auc" in table.columns]
     ranges = leave_one_object_out_ranges(table, methods)
     described = [f"{TRANSFER_METHODS[m]} {r[0]:.3f}-{r[1]:.3f}" for m, r in ranges.items() if r is not None]
@@ -313,9 +316,12 @@ def list_command(argv: list[str]) -> int:
 
 
 def lock_command(argv: list[str]) -> int:
-    """``affordlearn lock [outputs_root=outputs] [report=<key>] [file=paper-tables.lock.json]``."""
-    opts = _options(argv, {"outputs_root": "outputs", "report": "", "file": DEFAULT_LOCK}, "lock")
+    """``affordlearn lock [outputs_root=outputs] [report=<key>] [file=<outputs_root>/paper-tables.lock.json]``:
+    a run's lock goes beside its artifacts; only ``file=paper-tables.lock.json`` (``make lock``)
+    rewrites the tracked one, so running the pipeline leaves the checkout clean."""
+    opts = _options(argv, {"outputs_root": "outputs", "report": "", "file": ""}, "lock")
     root = opts["outputs_root"]
+    opts["file"] = opts["file"] or str(Path(root) / DEFAULT_LOCK)
     report = artifacts.load(root, "report", opts["report"]) if opts["report"] else artifacts.find_latest(root, "report")
     if report is None:
         raise AffordlearnError(f"{Path(root) / 'report'}: no complete report artifact; run `affordlearn report` first")

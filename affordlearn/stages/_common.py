@@ -38,7 +38,6 @@ def hydra_stage(name: str, run: Callable[[DictConfig], object]) -> Callable[[], 
         try:
             check_config(cfg)
             artifact = run(cfg)
-            check_reused_skips(cfg, artifact)
         except AffordlearnError as err:
             if _in_sweep():  # the sweep's summary reports it (affordlearn.launch) and exits 2
                 print(f"affordlearn {name}: error: {err}", file=sys.stderr, flush=True)
@@ -47,6 +46,9 @@ def hydra_stage(name: str, run: Callable[[DictConfig], object]) -> Callable[[], 
         return job_summary(artifact)
 
     def main() -> None:
+        if any(arg in ("-h", "--help") for arg in sys.argv[1:]):
+            print(settings_help(name, [a for a in sys.argv[1:] if not a.startswith("-")]), end="")
+            sys.exit(0)
         problem = preflight(name, sys.argv[1:])
         if problem is not None:
             fail(name, problem)
@@ -54,6 +56,25 @@ def hydra_stage(name: str, run: Callable[[DictConfig], object]) -> Callable[[], 
 
     main.__name__ = f"{name}_main"
     return main
+
+
+def settings_help(stage: str, overrides: list[str]) -> str:
+    """``--help``: the stage's settings as the command line composes them (its group choices
+    included), each with its meaning (:mod:`affordlearn.confdoc`)."""
+    from hydra import compose, initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+    from omegaconf import OmegaConf
+
+    from affordlearn.confdoc import stage_help
+
+    if GlobalHydra.instance().is_initialized():
+        GlobalHydra.instance().clear()
+    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
+        try:
+            cfg = compose(config_name=stage, overrides=overrides)
+        except Exception:  # an override that does not compose: the defaults, as plain --help shows
+            cfg = compose(config_name=stage)
+    return stage_help(stage, OmegaConf.to_container(cfg, resolve=True))
 
 
 def _one_worker_under_parallel_launcher(cfg: DictConfig) -> None:
@@ -94,18 +115,6 @@ def fail(stage: str, message: str) -> None:
     """One line on stderr, exit status 2 (bad input or config)."""
     print(f"affordlearn {stage}: error: {message}", file=sys.stderr, flush=True)
     sys.exit(2)
-
-
-def check_reused_skips(cfg: DictConfig, artifact: object) -> None:
-    """With ``on_error=fail``, a reused artifact that skipped items is an error, as a new run would be."""
-    if cfg.get("on_error", "skip") != "fail" or not isinstance(getattr(artifact, "manifest", None), dict):
-        return
-    items = (artifact.manifest.get("skipped") or {}).get("items") or []
-    if items:
-        first = items[0]
-        raise AffordlearnError(
-            f"{artifact.path}: on_error=fail but this reused {artifact.stage} artifact skipped {len(items)} "
-            f"item(s), e.g. {first.get('item')}: {first.get('reason')}")
 
 
 def folder_or_latest_synth(cfg: DictConfig, configured, subfolder: str, what: str, key: str, hint: str):
