@@ -110,6 +110,13 @@ def text_or_null(value):
         raise ValueError("must be a name or null")
 
 
+def method_id(value):
+    """One of evaluation/methods.py's method ids (imported here only: it loads scikit-learn)."""
+    from affordlearn.evaluation.methods import METHODS
+
+    one_of(*METHODS)(value)
+
+
 def list_of(item: Callable[[Any], None], what: str, min_length: int = 1) -> Callable[[Any], None]:
     allowed = f"must be a list of {'at least ' + str(min_length) + ' ' if min_length > 1 else ''}{what}"
 
@@ -134,7 +141,13 @@ RULES: dict[str, Callable[[Any], None]] = {
     "split.train_fraction": number(0.0, 1.0, open_low=True, open_high=True),
     "split.cv_folds": integer(2),
     "split.group_by": text_or_null,
-    "shared_groups.group_by": text_or_null,
+    "lmca_shared.group_by": text_or_null,
+    "lmca_shared.max_shift_auc": number(0.5, 1.0),
+    "lmca_shared.cnn_components": integer(0),
+    "lmca_shared.shift_folds": integer(2),
+    "lmca_shared.shift_layouts": integer(1),
+    "method": lambda value: method_id(value),
+    "methods": lambda value: list_of(method_id, "method ids")(value),
     "evaluate.knn_neighbors": integer(1),
     "evaluate.pca_max_components": integer(0),
     "evaluate.svm_c": number(0.0, open_low=True),
@@ -144,8 +157,6 @@ RULES: dict[str, Callable[[Any], None]] = {
     "features.crop_background": one_of(*CROP_BACKGROUNDS),
     "features.crop_shape": one_of(*CROP_SHAPES),
     "synth.plan.min_per_type": integer(1),
-    "domain_shift_folds": integer(2),
-    "domain_shift_layouts": integer(1),
     "shards": integer(1),
     "shard": integer(0, also=(None,)),
 }

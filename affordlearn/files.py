@@ -99,6 +99,17 @@ def read_points(path: str | Path, names: Sequence[str] = ("xyz", "pixel", "plane
         return tuple(data[name] for name in names)
 
 
+def read_mask(segment, capture: str) -> np.ndarray:
+    """``masks/<capture>.png`` as a bool image (the depth image's size): the segmented object."""
+    import cv2
+
+    path = segment.path / "masks" / f"{capture}.png"
+    image = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
+    if image is None:
+        raise AffordlearnError(f"{path}: missing or not a PNG")
+    return image > 0
+
+
 def write_segments(folder: Path, table: list[dict[str, Any]]) -> None:
     with open(folder / "segments.csv", "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=SEGMENT_COLUMNS)
@@ -409,6 +420,39 @@ def write_per_split(folder: Path, per_split: pd.DataFrame) -> None:
 
 def read_per_split(evaluate) -> pd.DataFrame:
     return pd.read_csv(evaluate.file("per_split.csv"))
+
+
+# --------------------------------------------------------------------------------------------
+# evaluate, transfer, predict: fitted/<method>/<affordance>.npz (evaluation/methods.py's states)
+
+def fitted_path(artifact_dir: Path, method: str, affordance: str) -> Path:
+    return Path(artifact_dir) / "fitted" / method / f"{affordance}.npz"
+
+
+def write_fitted(folder: Path, method: str, affordance: str, states: dict[int, dict[str, np.ndarray]]) -> None:
+    """``fitted/<method>/<affordance>.npz``: each split's fitted state, arrays named ``s<split>.<name>``."""
+    path = fitted_path(folder, method, affordance)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    save_npz(path, **{f"s{split}.{name}": value for split, state in sorted(states.items())
+                      for name, value in state.items()})
+
+
+def read_fitted(artifact, method: str, affordance: str) -> dict[int, dict[str, np.ndarray]] | None:
+    """split -> fitted state of one (method, affordance), or None when the artifact has no such file."""
+    path = fitted_path(artifact.path, method, affordance)
+    if not path.is_file():
+        return None
+    states: dict[int, dict[str, np.ndarray]] = {}
+    try:
+        with np.load(path, allow_pickle=False) as npz:
+            for key in npz.files:
+                split, _, name = key.partition(".")
+                if not split.startswith("s") or not split[1:].isdigit() or not name:
+                    raise AffordlearnError(f"{path}: array {key!r} is not named s<split>.<name>")
+                states.setdefault(int(split[1:]), {})[name] = npz[key]
+    except (ValueError, OSError) as err:
+        raise AffordlearnError(f"{path}: cannot read ({err})") from err
+    return dict(sorted(states.items()))
 
 
 def write_frame(path: Path, frame: pd.DataFrame, index: bool = False) -> None:

@@ -1,15 +1,15 @@
-# affordlearn predict: extract new captures with the trained codebooks, scaler and L, then kNN votes.
+# affordlearn predict: extract new captures with the trained codebooks and material model, then score them with
+# one method of evaluation/methods.py, fitted on the train artifact's 25 splits.
 defaults:
   - base
   - ingest: default      # the same ingest options as extract: ingest=umd, ingest.index_file=..., patterns
+  - evaluate: default    # the baselines' settings (knn, svm, cnn_svm: fitted by evaluate with these)
+  - lmca_shared: default
   - _self_
   - override hydra/job_logging: none
   - override hydra/hydra_logging: none
 
 model: null              # train artifact: its key or folder (null = latest complete train artifact)
-threshold: 0.5           # an affordance is predicted when its mean kNN vote share reaches this
-lmca_score: vote         # vote: each split's k-NN vote share (the paper's classifier); soft: every training capture
-                         # votes with exp(-d^2) in the split's learnt space, the classes' weights averaged over their
-                         # sizes, as transfer's lmca_score=soft: a continuous score to rank captures by
-align: none              # moments: before any model sees them, each column of the new captures' features is moved to
-                         # the training captures' mean and SD (label-free, as transfer's align; needs >= 2 captures)
+method: lmca_shared      # lmca, knn, svm, cnn_svm or lmca_shared: the best on doa-rgbd's objects held out one at a
+                         # time (docs/EXPERIMENTS.md); an affordance is predicted when its score reaches the
+                         # method's threshold

@@ -22,23 +22,13 @@ from sklearn.svm import SVC
 
 from affordlearn.evaluation.metrics import f1_score
 # one kNN vote: LMCAClassifier's neighbour order (distance, then index) and tally
-from affordlearn.learn._lmca import k_nearest_by_distance_then_index, nearest_vote_shares
+from affordlearn.learn._lmca import distance_vote_shares
 from affordlearn.learn._solver import principal_axes  # one PCA: LMCA-R's start uses it too
 
 
 def pca_grid(n_features: int, max_components: int) -> list[int]:
     """The paper's grid {0 (no PCA), 1, ..., min(D, max_components)}."""
     return list(range(0, min(int(n_features), int(max_components)) + 1))
-
-
-def knn_vote_share(sqdist: np.ndarray, y_train: np.ndarray, k: int) -> np.ndarray:
-    """Fraction of the k nearest training samples (rows of ``sqdist``: queries) that are positive.
-
-    Ties in distance are broken by training index (stable sort), so results are reproducible.
-    """
-    k = min(int(k), sqdist.shape[1])
-    labels = np.asarray(y_train).astype(np.int64)[k_nearest_by_distance_then_index(sqdist, k)]
-    return nearest_vote_shares(labels, 2)[:, 1]
 
 
 def squared_distances(A: np.ndarray, B: np.ndarray) -> np.ndarray:
@@ -197,7 +187,7 @@ def predictions_over_pca_grid(
     def predict(M_train: np.ndarray, M_query: np.ndarray) -> np.ndarray:
         # M_* is a squared-distance matrix for kNN, a Gram matrix for the SVM.
         if method == "knn":
-            return knn_vote_share(M_query, y_train, k) * k > k / 2.0
+            return distance_vote_shares(M_query, y_train, k)[:, 1] * k > k / 2.0
         return _fit_predict_svm(M_train, y_train, M_query, C, loss, warm)
 
     if 0 in ps:
@@ -300,7 +290,7 @@ def baseline_scores(
         mean, components, _ = principal_axes(Z_train, int(p))
         Z_train, Z_query = (Z_train - mean) @ components.T, (Z_query - mean) @ components.T
     if method == "knn":
-        return knn_vote_share(squared_distances(Z_query, Z_train), y_train, k)
+        return distance_vote_shares(squared_distances(Z_query, Z_train), y_train, k)[:, 1]
     if y_train.all() or not y_train.any():
         return np.full(Z_query.shape[0], 1.0 if y_train[0] else -1.0)
     K_train, K_query = Z_train @ Z_train.T, Z_query @ Z_train.T

@@ -8,8 +8,10 @@ Counts are (positive, negative) captures out of the paper's 265/266 RGB-D images
 
 from __future__ import annotations
 
-#: Method ids in Table 1 column order, and their printed names.
-METHODS: dict[str, str] = {"knn": "kNN", "lmca": "LMCA-R", "svm": "SVM", "cnn_svm": "CNN-SVM"}
+from affordlearn.evaluation.methods import TABLE1, names
+
+#: Table 1's method ids in its column order, and their printed names (from the one registry).
+METHODS: dict[str, str] = names(TABLE1)
 
 #: affordance -> (positives, negatives, {method: (F1, accuracy %)}, LMCA-R % features kept)
 PAPER_TABLE1: dict[str, tuple[int, int, dict[str, tuple[float, float]], int]] = {

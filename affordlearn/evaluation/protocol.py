@@ -1,4 +1,4 @@
-"""One (affordance, split) job of the paper's protocol: LMCA-R, the baselines, the d ablation.
+"""One (affordance, split) job of the paper's protocol: LMCA-R, the d ablation, the votes of a learnt space.
 
 Each function takes the whole dataset plus one split's training mask and CV fold ids and returns
 plain numbers and arrays, so the stages can run the jobs in parallel and write whatever they
@@ -12,13 +12,6 @@ from typing import Any, Mapping
 import numpy as np
 from sklearn.preprocessing import StandardScaler
 
-from affordlearn.evaluation.baselines import (
-    baseline_scores,
-    cross_validated_baseline,
-    knn_vote_share,
-    pca_grid,
-    squared_distances,
-)
 from affordlearn.evaluation.metrics import binary_scores
 from affordlearn.evaluation.splits import folds_to_indices
 
@@ -144,75 +137,6 @@ def lmca_fixed_params(
     return scores
 
 
-def baseline_split(
-    method: str,
-    X: np.ndarray,
-    y: np.ndarray,
-    train_mask: np.ndarray,
-    fold: np.ndarray,
-    *,
-    k: int,
-    C: float,
-    pca_max_components: int,
-    svm_loss: str = "squared_hinge",
-) -> dict[str, Any]:
-    """A baseline ("knn" or "svm") on one split: PCA dimension by CV F1, test scores.
-
-    Returns a dict with p (chosen PCA dimension), cv_f1 (best mean CV F1), y_pred and scores.
-    """
-    train_mask = np.asarray(train_mask, dtype=bool)
-    Xs_train, Xs_test, _ = standardise_split(X, train_mask)
-    y = np.asarray(y, dtype=bool)
-    ps = pca_grid(X.shape[1], pca_max_components)
-    result = cross_validated_baseline(
-        method, Xs_train, y[train_mask], Xs_test, folds_to_indices(np.asarray(fold)[train_mask]), ps, k=k, C=C,
-        loss=svm_loss,
-    )
-    return {
-        "p": result.p,
-        "cv_f1": float(np.max(result.cv_f1)),
-        "y_pred": result.y_pred,
-        "scores": binary_scores(y[~train_mask], result.y_pred),
-    }
-
-
-#: How an LMCA-R map scores a new capture (``score`` of :func:`lmca_vote_share`).
-LMCA_SCORES = ("vote", "soft")
-
-
-def lmca_vote_share(
-    X_train: np.ndarray,
-    y_train: np.ndarray,
-    X_new: np.ndarray,
-    L: np.ndarray,
-    scaler_mean: np.ndarray,
-    scaler_scale: np.ndarray,
-    n_neighbors: int,
-    balanced: bool = False,
-    score: str = "vote",
-) -> np.ndarray:
-    """Share of the k nearest training captures, in one split's learnt space, that are positive.
-
-    The training captures and the new ones are standardised with that split's scaler and
-    projected by its L; the classifier of the paper is the majority of these k votes.
-    ``balanced``: each vote weighs one over its class's size (:func:`balanced_vote_share`).
-    ``score="soft"``: every training capture votes with weight exp(-d^2) instead
-    (:func:`soft_vote_share`, always class-balanced; ``n_neighbors`` and ``balanced`` unused).
-
-    Returns
-    -------
-    share : ndarray of shape (n_new,), in [0, 1]
-    """
-    scale = np.where(np.asarray(scaler_scale) == 0.0, 1.0, scaler_scale)
-    Z_train = ((X_train - scaler_mean) / scale) @ np.asarray(L).T
-    Z_new = ((X_new - scaler_mean) / scale) @ np.asarray(L).T
-    sqdist = squared_distances(Z_new, Z_train)
-    if score == "soft":
-        return soft_vote_share(sqdist, y_train)
-    share = knn_vote_share(sqdist, y_train, n_neighbors)
-    return balanced_vote_share(share, y_train) if balanced else share
-
-
 def soft_vote_share(sqdist: np.ndarray, y_train: np.ndarray) -> np.ndarray:
     """Class-balanced soft neighbour vote: P(positive) when every training capture j votes with exp(-d_j^2).
 
@@ -250,70 +174,3 @@ def balanced_vote_share(share: np.ndarray, y_train: np.ndarray) -> np.ndarray:
     pos = np.asarray(share, dtype=float) / n_pos
     neg = (1.0 - np.asarray(share, dtype=float)) / n_neg
     return pos / (pos + neg)
-
-
-def baseline_transfer_split(
-    method: str,
-    X: np.ndarray,
-    y: np.ndarray,
-    train_mask: np.ndarray,
-    fold: np.ndarray,
-    X_new: np.ndarray,
-    *,
-    k: int,
-    C: float,
-    pca_max_components: int,
-    svm_loss: str = "squared_hinge",
-) -> dict[str, Any]:
-    """A baseline ("knn" or "svm") trained on one split, scored on other captures ``X_new``.
-
-    The PCA dimension is chosen by CV F1 on the split's training rows and folds, exactly as
-    :func:`baseline_split` chooses it; the model is then fitted on the training rows and gives
-    ``X_new`` (standardised with the training rows' scaler) its continuous score
-    (:func:`~affordlearn.evaluation.baselines.baseline_scores`).
-
-    Returns a dict with p (chosen PCA dimension), cv_f1 and score (n_new,).
-    """
-    train_mask = np.asarray(train_mask, dtype=bool)
-    scaler = StandardScaler().fit(X[train_mask])
-    Xs_train, Xs_new = scaler.transform(X[train_mask]), scaler.transform(X_new)
-    y_train = np.asarray(y, dtype=bool)[train_mask]
-    ps = pca_grid(X.shape[1], pca_max_components)
-    folds = folds_to_indices(np.asarray(fold)[train_mask])
-    result = cross_validated_baseline(method, Xs_train, y_train, Xs_new[:0], folds, ps, k=k, C=C, loss=svm_loss)
-    score = baseline_scores(method, Xs_train, y_train, Xs_new, result.p, k=k, C=C, loss=svm_loss)
-    return {"p": result.p, "cv_f1": float(np.max(result.cv_f1)), "score": score}
-
-
-def lmca_refit_share(
-    X: np.ndarray,
-    y: np.ndarray,
-    X_new: np.ndarray,
-    model: Mapping[str, Any],
-    c: float,
-    lam: float,
-    seed: int,
-    score: str = "vote",
-    balanced: bool = False,
-    relative: bool = False,
-) -> np.ndarray:
-    """LMCA-R fitted once on every row of X at (c, lambda); the vote share of ``X_new`` in its space.
-
-    The scaler is fitted on X (all of the training data); ``model`` is the ``lmca`` config;
-    ``score`` and ``balanced``: the k-NN vote (class-balanced or not) or the soft vote, as
-    :func:`lmca_vote_share` casts them. ``relative``: ``lam`` is a fraction of lam_max on the
-    standardised X at c (a choice made on train's grid from lam_max, resolved on the refit's
-    data as LMCACV's folds and refit resolve theirs); else lambda itself.
-    """
-    from affordlearn.learn import LMCAClassifier, lmca_lam_max
-
-    y = np.asarray(y, dtype=bool)
-    scaler = StandardScaler().fit(X)
-    X_std = scaler.transform(X)
-    if relative:
-        lam = float(lam) * lmca_lam_max(X_std, y.astype(int), c=float(c), n_components=int(model["n_components"]),
-                                        n_neighbors=int(model["n_neighbors"]))
-    clf = LMCAClassifier(c=float(c), lam=float(lam), random_state=int(seed), **_lmca_kwargs(model))
-    clf.fit(X_std, y.astype(int))
-    return lmca_vote_share(X, y, X_new, np.asarray(clf.components_, dtype=float), scaler.mean_, scaler.scale_,
-                           int(model["n_neighbors"]), balanced=balanced, score=score)

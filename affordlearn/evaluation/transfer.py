@@ -14,8 +14,7 @@ Pure functions over plain arrays; the ``transfer`` stage does the reading and wr
   table of few objects says how much any one of them decides its mean.
 - :func:`domain_shift_frame`: how well a classifier tells the two datasets apart from one
   feature group at a time (0.5 = indistinguishable), with object-grouped folds.
-- :func:`match_moments`: the new captures' columns moved to the training captures' mean and
-  standard deviation (label-free adaptation, ``transfer align=moments``).
+- :func:`held_out_choice`: each object scored by the method with the best mean AUC on the others.
 """
 
 from __future__ import annotations
@@ -26,38 +25,15 @@ import numpy as np
 import pandas as pd
 
 from affordlearn.evaluation import significance
+from affordlearn.evaluation.methods import METHODS, names
 from affordlearn.evaluation.metrics import binary_scores, roc_auc
 from affordlearn.evaluation.tables import REFERENCE, Cell, display_name, mark_of
 
-#: Methods scored by the transfer stage, in table order, with their display names.
-TRANSFER_METHODS: dict[str, str] = {"lmca": "LMCA-R", "knn": "kNN", "svm": "SVM", "cnn_svm": "CNN-SVM",
-                                    "lmca_invariant": "LMCA-R, shared groups", "lmca_validated": "LMCA-R, real-validated"}
+#: The transfer table's methods, in table order, with their display names (from the one registry).
+TRANSFER = ("lmca", "knn", "svm", "cnn_svm", "lmca_shared")
+TRANSFER_METHODS: dict[str, str] = names(TRANSFER)
 #: Label-blind baselines, in table order.
 BLIND: dict[str, str] = {"always_positive": "Always positive", "prevalence": "Prevalence coin"}
-
-
-#: How the new captures' features are aligned to the training captures' before any model sees them.
-ALIGNMENTS = ("none", "moments")
-
-
-def match_moments(X_new: np.ndarray, X_reference: np.ndarray) -> np.ndarray:
-    """Each column of X_new shifted and scaled to the mean and standard deviation of X_reference's.
-
-    A label-free adaptation to a new domain (test-time standardisation, as in AdaBN, Li et al. 2016, on
-    the input): a brightness histogram bin that the real camera fills more than the renderer moves back
-    to where the synthetic captures have it. It uses only the new captures' own features, never their
-    labels; it assumes their mix of objects is like the training one, so a class-mix shift is
-    "corrected" too. A column constant over the new captures is set to the reference's mean.
-    """
-    X_new = np.asarray(X_new, dtype=float)
-    X_reference = np.asarray(X_reference, dtype=float)
-    if X_new.ndim != 2 or X_reference.ndim != 2 or X_new.shape[1] != X_reference.shape[1]:
-        raise ValueError(f"expected two matrices with the same columns, got {X_new.shape} and {X_reference.shape}")
-    if len(X_new) == 0:
-        return X_new.copy()
-    spread = X_new.std(axis=0)
-    z = np.divide(X_new - X_new.mean(axis=0), spread, out=np.zeros_like(X_new), where=spread > 0)
-    return z * X_reference.std(axis=0) + X_reference.mean(axis=0)
 
 
 def label_blind_scores(prevalence: float) -> dict[str, float]:
@@ -241,7 +217,7 @@ def transfer_cells(table: pd.DataFrame, methods: Sequence[str]) -> tuple[list[st
     marked where LMCA-R is significantly better or worse on them. Bold: the best F1 of the row
     among methods and baselines, at the printed precision.
     """
-    header = ["Affordance (pos, neg captures)"] + [TRANSFER_METHODS[m] for m in methods] + list(BLIND.values())
+    header = ["Affordance (pos, neg captures)"] + [METHODS[m].name for m in methods] + list(BLIND.values())
     body = []
     for _, row in table.iterrows():
         name = "**Average**" if row["affordance"] == "average" else (
@@ -356,7 +332,7 @@ def leave_one_object_out_frame(
 
 def leave_one_object_out_cells(table: pd.DataFrame, methods: Sequence[str]) -> tuple[list[str], list[list[Cell]]]:
     """Header and cells: mean AUC per left-out object (affordances scored), then each method's range."""
-    header = ["Left out (affordances scored)"] + [TRANSFER_METHODS[m] for m in methods]
+    header = ["Left out (affordances scored)"] + [METHODS[m].name for m in methods]
     body = []
     for _, row in table.iterrows():
         name = "**None** (the table)" if row["left_out"] == "none" else str(row["left_out"])
@@ -384,7 +360,7 @@ def leave_one_object_out_ranges(table: pd.DataFrame, methods: Sequence[str]) -> 
 
 def per_object_cells(table: pd.DataFrame, methods: Sequence[str]) -> tuple[list[str], list[list[Cell]]]:
     """Header and cells: per method "F1 (accuracy %)" on each object's answers."""
-    header = ["Object (captures, positive affordances)"] + [TRANSFER_METHODS[m] for m in methods]
+    header = ["Object (captures, positive affordances)"] + [METHODS[m].name for m in methods]
     body = []
     for _, row in table.iterrows():
         if row["object"] == "average":
@@ -487,31 +463,6 @@ def domain_shift_frame(
     return pd.DataFrame(rows)
 
 
-# ---------------------------------------------------------------------------------------------
-# Choosing feature groups and LMCA-R's (c, lambda) on labelled real objects kept apart from those scored.
-
-def object_folds(objects: np.ndarray, n_folds: int, seed: int) -> np.ndarray:
-    """Fold id of every capture: the distinct objects, in a seeded order, dealt round-robin to folds."""
-    objects = np.asarray(objects).astype(str)
-    names = np.unique(objects)
-    if not 2 <= int(n_folds) <= names.size:
-        raise ValueError(f"need 2 <= folds <= {names.size} objects, got {n_folds}")
-    order = np.random.default_rng(int(seed)).permutation(names.size)
-    fold_of = {names[j]: i % int(n_folds) for i, j in enumerate(order)}
-    return np.array([fold_of[o] for o in objects], dtype=np.int64)
-
-
-def nested_group_drops(shift: pd.DataFrame) -> list[list[str]]:
-    """Candidate sets of groups to leave out: none, then the 1, 2, ... most shifted (highest AUC).
-
-    ``shift`` is :func:`domain_shift_frame`'s output; the ``all`` row is ignored and at least one
-    group is always kept. Ties in AUC keep the table's order.
-    """
-    per_group = shift[shift["group"] != "all"]
-    order = per_group.sort_values("auc", ascending=False, kind="stable")["group"].tolist()
-    return [order[:k] for k in range(len(order))]
-
-
 def shared_groups(shift: pd.DataFrame, max_auc: float) -> list[str]:
     """The feature groups the two domains share: those a classifier tells apart with ROC AUC <= ``max_auc``.
 
@@ -539,21 +490,47 @@ def group_columns(groups: Sequence, names: Sequence[str], n_columns: int) -> np.
     return mask
 
 
-def mean_validation_auc(
-    fit_share,
+def held_out_choice(
     labels: Mapping[str, np.ndarray],
-    validation: np.ndarray,
     objects: np.ndarray,
-) -> float:
-    """Mean ROC AUC over the affordances with a positive and a negative validation object.
+    scores: Mapping[str, Mapping[str, np.ndarray]],
+    thresholds: Mapping[str, float],
+) -> tuple[pd.DataFrame, dict[str, dict[str, object]]]:
+    """Each real object scored by the method that did best on the other objects, by mean AUC and by
+    mean F1 over the affordances scored without it: how a choice of method made on these objects does
+    on an object it was not chosen on (the rule predict's default method is chosen by).
 
-    ``fit_share(affordance) -> (n_validation,) score`` scores the validation captures; NaN when
-    no affordance can be validated.
+    Scores of different methods do not share a scale (a vote share, an SVM's decision value), so the
+    combined scores' AUC ranks each capture by its chosen method's percentile rank among the batch's
+    captures; F1 is that of each chosen method's own calls.
+
+    Returns (per object: the method chosen by AUC and by F1, with its mean on the others), and per
+    criterion {"f1", "auc" of the combined scores, "chosen": method -> number of objects}.
     """
-    objects = np.asarray(objects).astype(str)[validation]
-    aucs = []
-    for affordance, y in labels.items():
-        y_val = np.asarray(y, dtype=bool)[validation]
-        if np.unique(objects[y_val]).size and np.unique(objects[~y_val]).size:
-            aucs.append(roc_auc(y_val, fit_share(affordance)))
-    return float(np.mean(aucs)) if aucs else float("nan")
+    from scipy.stats import rankdata
+
+    objects = np.asarray(objects).astype(str)
+    methods = [m for m in scores if all(np.all(np.isfinite(scores[m][a])) for a in labels)]
+    percentile = {m: {a: rankdata(scores[m][a]) / objects.size for a in labels} for m in methods}
+    rows = [{"object": obj} for obj in sorted(np.unique(objects))]
+    summary: dict[str, dict[str, object]] = {}
+    for criterion in ("auc", "f1"):
+        combined = {a: np.zeros(objects.size) for a in labels}
+        called = {a: np.zeros(objects.size, bool) for a in labels}
+        for row in rows:
+            mask = objects == row["object"]
+            kept = {a: np.asarray(y, bool)[~mask] for a, y in labels.items()}
+            scored = scored_affordances(kept, objects[~mask])
+            means = [np.mean([roc_auc(kept[a], scores[m][a][~mask]) if criterion == "auc"
+                              else binary_scores(kept[a], scores[m][a][~mask] >= float(thresholds[m]))["f1"]
+                              for a in scored]) for m in methods]
+            best = methods[int(np.argmax(means))]  # the first in the table's order on ties
+            row[f"by_{criterion}"], row[f"by_{criterion}_others"] = best, float(np.max(means))
+            for a in labels:
+                combined[a][mask] = percentile[best][a][mask]
+                called[a][mask] = scores[best][a][mask] >= float(thresholds[best])
+        chosen = pd.Series([row[f"by_{criterion}"] for row in rows]).value_counts()
+        summary[criterion] = {"f1": round(float(np.mean([binary_scores(labels[a], called[a])["f1"] for a in labels])), 4),
+                              "auc": round(float(np.mean([roc_auc(labels[a], combined[a]) for a in labels])), 4),
+                              "chosen": {m: int(c) for m, c in chosen.items()}}
+    return pd.DataFrame(rows), summary

@@ -147,16 +147,24 @@ def knn_vote_share(Z_train, y_train, Z_query, n_neighbors, n_classes):
     share : ndarray of shape (n_query, n_classes)
         Rows sum to one.
     """
-    k = min(n_neighbors, Z_train.shape[0])
     n_query = Z_query.shape[0]
     # queries in blocks of about 2^22 distances, so memory stays linear in N
     block = max(1, (1 << 22) // max(Z_train.shape[0] * max(Z_train.shape[1], 1), 1))
-    nearest = np.empty((n_query, k), dtype=np.int64)
+    share = np.empty((n_query, n_classes))
     for start in range(0, n_query, block):
         diff = Z_query[start:start + block, None, :] - Z_train[None, :, :]
-        dist = np.einsum("qtd,qtd->qt", diff, diff)
-        nearest[start:start + block] = k_nearest_by_distance_then_index(dist, k)
-    return nearest_vote_shares(y_train[nearest], n_classes)
+        share[start:start + block] = distance_vote_shares(np.einsum("qtd,qtd->qt", diff, diff), y_train,
+                                                          n_neighbors, n_classes)
+    return share
+
+
+def distance_vote_shares(dist, y_train, n_neighbors, n_classes=2):
+    """The k-NN vote over given distances (rows: queries, columns: training points): the share of
+    each class among the `n_neighbors` nearest, ties in distance broken by training index. The one
+    k-NN vote: LMCA-R's (:func:`knn_vote_share`) and the kNN baseline's (on squared distances)."""
+    k = min(int(n_neighbors), dist.shape[1])
+    labels = np.asarray(y_train).astype(np.int64)[k_nearest_by_distance_then_index(dist, k)]
+    return nearest_vote_shares(labels, n_classes)
 
 
 def nearest_vote_shares(labels, n_classes):

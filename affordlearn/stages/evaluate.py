@@ -21,8 +21,8 @@ from omegaconf import DictConfig, OmegaConf
 from affordlearn import artifacts, files
 from affordlearn.errors import AffordlearnError
 from affordlearn.evaluation import tables
-from affordlearn.evaluation.paper import METHODS
-from affordlearn.evaluation.protocol import baseline_split, lmca_fixed_params
+from affordlearn.evaluation.methods import BASELINES, METHODS, TABLE1, fit_baseline
+from affordlearn.evaluation.protocol import lmca_fixed_params
 from affordlearn.parallel import parallel_map
 from affordlearn.stages._common import hydra_stage, with_affordance_check
 
@@ -50,18 +50,20 @@ def load_models(train: artifacts.Artifact, affordances: list[str]) -> dict[str, 
     return models
 
 
-def _baselines_job(item: dict[str, Any], X: np.ndarray, E: np.ndarray | None, params: dict[str, Any]) -> list[dict]:
-    rows = []
-    for method, features in (("knn", X), ("svm", X), ("cnn_svm", E)):
+def _baselines_job(item: dict[str, Any], X: np.ndarray, E: np.ndarray | None,
+                   params: dict[str, Any]) -> tuple[list[dict], dict[str, dict[str, np.ndarray]]]:
+    """One (affordance, split): each baseline fitted (evaluation/methods.fit_baseline); its test
+    scores (Table 1's rows) and its fitted state (for transfer and predict)."""
+    rows, states = [], {}
+    for method in BASELINES:
+        features = E if METHODS[method].inputs == "cnn" else X
         if features is None:
             continue
         started, cpu = time.perf_counter(), time.process_time()
-        res = baseline_split("knn" if method == "knn" else "svm", features, item["y"], item["train"],
-                             item["fold"], k=params["knn_neighbors"], C=params["svm_c"],
-                             pca_max_components=params["pca_max_components"], svm_loss=params["svm_loss"])
+        states[method], res = fit_baseline(method, features, item["y"], item["train"], item["fold"], params)
         rows.append({"method": method, "p": res["p"], "cv_f1": res["cv_f1"], **res["scores"],
                      "seconds": time.perf_counter() - started, "cpu_seconds": time.process_time() - cpu})
-    return rows
+    return rows, states
 
 
 def _ablation_job(item: dict[str, Any], X: np.ndarray, model: dict[str, Any]) -> dict[str, Any]:
@@ -90,7 +92,7 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
     def build(out: artifacts.Staging) -> None:
         started = time.perf_counter()
         E = files.load_cnn(features, captures)
-        method_status = {m: "ok" for m in METHODS}
+        method_status = {m: "ok" for m in TABLE1}
         if E is None:
             method_status["cnn_svm"] = NO_CNN
             out.note("cnn_svm", NO_CNN)
@@ -123,9 +125,13 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
         baseline_rows = parallel_map(partial(_baselines_job, X=X, E=E, params=params), jobs,
                                      n_jobs=int(cfg.n_jobs), desc="evaluate baselines (affordance x split)")
         base_seconds = time.perf_counter() - base_started
-        rows = []
-        for job, job_rows in zip(jobs, baseline_rows):
+        rows, fitted = [], {}
+        for job, (job_rows, states) in zip(jobs, baseline_rows):
             rows += [{"affordance": job["affordance"], "split": job["split"], **r} for r in job_rows]
+            for method, state in states.items():
+                fitted.setdefault((method, job["affordance"]), {})[job["split"]] = state
+        for (method, affordance), states in fitted.items():
+            files.write_fitted(out.dir, method, affordance, states)
         for _, r in lmca_rows[lmca_rows["status"] == "ok"].iterrows():
             rows.append({"affordance": r["affordance"], "split": int(r["split"]), "method": "lmca",
                          **{k: float(r[k]) for k in ("f1", "accuracy", "precision", "recall", "frac_nonzero",

@@ -1,20 +1,19 @@
-"""predict: the affordances of new captures, from a train artifact.
+"""predict: the affordances of new captures, from a train artifact, by any registered method.
 
-``affordlearn predict model=<train key or folder> captures=<folder>`` runs extract (ingest ->
-segment -> features) on the new captures with the segment and features config the model was
-trained with and ``features.reuse_models_from=<its features key>``, so the new captures get the
-same codebooks and material model. Every trained split then votes: the new capture is
-standardised with that split's scaler, projected by its L, and its k nearest training captures
-vote. The vote share is the mean over splits; an affordance is predicted when it reaches
-``threshold``. ``lmca_score=soft`` replaces each split's k-NN vote by its soft vote (every
-training capture votes with exp(-d^2), class-balanced), as transfer scores LMCA-R. ``align=moments``
-first moves each column of the new captures' features to the training captures' mean and standard
-deviation (label-free, as transfer's ``align``; it assumes the new folder's mix of objects is like
-the training one).
+``affordlearn predict model=<train key or folder> method=<id> captures=<folder>`` runs extract
+(ingest -> segment -> features) on the new captures with the segment and features config the model
+was trained with and ``features.reuse_models_from=<its features key>``, so the new captures get the
+same codebooks and material model. Every split model of ``method`` (evaluation/methods.py: LMCA-R
+from the train artifact, the baselines from the evaluate artifact made from it, LMCA-R shared fitted
+here on the groups the training captures share with this batch) scores each capture; the score is
+the mean over the splits, and an affordance is predicted when it reaches the method's threshold.
+``transfer`` is this, scored against labels (stages/_new_captures.py, the same code).
 
-Writes ``predictions.csv`` (capture, affordance, vote_share, predicted, n_models),
-``affordances.csv`` (one row per capture: its predicted affordances and every vote share) and
-``predictions.json`` (the same per capture).
+Writes ``predictions.csv`` (capture, affordance, method, score, predicted, n_models),
+``affordances.csv`` (one row per capture: its predicted affordances and every score),
+``predictions.json`` (the same per capture, and the method), ``per_object.csv`` (captures sharing
+an object id: the mean of its views' scores), ``pictures/<capture>.png`` (the colour image, the
+object outlined, its scores) and ``contact_sheet.png``.
 """
 
 from __future__ import annotations
@@ -25,17 +24,22 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 
 from affordlearn import artifacts, files
 from affordlearn.errors import AffordlearnError
-from affordlearn.evaluation.protocol import LMCA_SCORES
+from affordlearn.evaluation import methods as mt
 from affordlearn.stages._common import hydra_stage
-from affordlearn.stages._new_captures import aligned, check_align, extract_config, predict_affordances, trained_features
+from affordlearn.stages._new_captures import (
+    baselines_source,
+    domain_shift,
+    load_batch,
+    mean_score,
+    read_models,
+    split_scores,
+)
 
 log = logging.getLogger("affordlearn.predict")
-
-MODEL_ARRAYS = ("L", "scaler_mean", "scaler_scale", "train", "y", "status", "captures")
 
 
 def resolve_model(cfg: DictConfig) -> artifacts.Artifact:
@@ -53,66 +57,93 @@ def resolve_model(cfg: DictConfig) -> artifacts.Artifact:
     return artifacts.load(outputs_root, "train", str(model))
 
 
+def write_pictures(out: artifacts.Staging, new: artifacts.Artifact, captures: np.ndarray,
+                   scores: dict[str, np.ndarray], threshold: float) -> None:
+    """``pictures/<capture>.png`` and ``contact_sheet.png``: what a person looks at."""
+    from affordlearn.analysis.prediction_figures import batch_contact_sheet, capture_picture
+    from affordlearn.capture.io import read_rgb, write_png
+
+    outputs_root = Path(new.path).parents[1]
+    segment = artifacts.upstream(outputs_root, new, "segment")
+    ingest = artifacts.upstream(outputs_root, new, "ingest")
+    rows, root = files.read_index(ingest)
+    rgb_of = {r["capture"]: root / r["rgb"] for r in rows}
+    (out.dir / "pictures").mkdir()
+    pictures, titles = [], []
+    for i, capture in enumerate(captures):
+        picture = capture_picture(read_rgb(rgb_of[capture]), files.read_mask(segment, capture),
+                                  {a: float(s[i]) for a, s in scores.items()}, threshold)
+        write_png(out.dir / "pictures" / f"{capture}.png", picture)
+        pictures.append(picture)
+        titles.append(str(capture))
+    write_png(out.dir / "contact_sheet.png", batch_contact_sheet(pictures, titles))
+
+
 def run(cfg: DictConfig) -> artifacts.Artifact:
     if not cfg.get("captures"):
         raise AffordlearnError("predict needs captures=<folder of new captures>")
-    align = str(cfg.get("align", "none"))
-    check_align(align)  # before extract: a wrong value costs nothing
+    method = str(cfg.method)
+    try:
+        mt.check_methods([method], "method")
+    except ValueError as err:
+        raise AffordlearnError(str(err)) from None
     train = resolve_model(cfg)
-    features = trained_features(cfg, train)
-    X_train, train_captures, columns, _ = files.load_features(features)
-    from affordlearn.stages import extract
-
-    new = extract.run(extract_config(cfg, features))
-    X_new, new_captures, new_columns = files.read_feature_matrix(new)
-    if not np.array_equal(new_columns, columns):
-        raise AffordlearnError(f"{new.path / 'features.npz'}: columns differ from the model's features {features.key}")
-    n_neighbors = int(train.config.get("lmca", {}).get("n_neighbors", 3))
-    threshold = float(cfg.get("threshold", 0.5))
-    score = str(cfg.get("lmca_score", "vote"))
-    if score not in LMCA_SCORES:
-        raise AffordlearnError(f"lmca_score={score}: expected {' or '.join(LMCA_SCORES)}")
-    check_align(align, int(new_captures.size))
-    X_new = aligned(X_new, X_train, align)
-    affordances = list(train.config.get("affordances", []))
+    batch, features, new = load_batch(cfg, train)
+    evaluate = baselines_source(cfg, train) if method in mt.BASELINES else None
+    threshold = mt.METHODS[method].threshold
+    config = {"method": method, "evaluate": OmegaConf.to_container(cfg.evaluate, resolve=True),
+              "seed": int(cfg.seed), **({"lmca_shared": OmegaConf.to_container(cfg.lmca_shared, resolve=True)}
+                                         if method == "lmca_shared" else {})}
 
     def build(out: artifacts.Staging) -> None:
-        rows, shares = [], {}
+        affordances = list(train.config.get("affordances", []))
+        models = read_models(train, affordances, batch.labels["capture"].astype(str).to_numpy())
         for affordance in affordances:
-            model = files.read_model(train, affordance, MODEL_ARRAYS)
-            if model is None:
+            if affordance not in models:
                 out.skip(affordance, "no model (not trainable in the train artifact)")
-                continue
-            if not np.array_equal(model["captures"].astype(str), train_captures):
-                raise AffordlearnError(f"{files.model_path(train, affordance)}: captures differ from features artifact {features.key}")
-            share, n_models = predict_affordances(X_train, X_new, model, n_neighbors, score=score)
-            shares[affordance] = share
-            rows += [{"capture": c, "affordance": affordance, "vote_share": float(v),
-                      "predicted": int(v >= threshold), "n_models": n_models} for c, v in zip(new_captures, share)]
-        pd.DataFrame(rows, columns=["capture", "affordance", "vote_share", "predicted", "n_models"]).to_csv(
-            out.dir / "predictions.csv", index=False, float_format="%.6g")
+        if method == "lmca_shared" and batch.X_new.shape[0] < 2:
+            raise AffordlearnError(f"{new.path / 'features.npz'}: method=lmca_shared chooses its feature groups "
+                                   f"against the batch and needs at least 2 captures, got {batch.X_new.shape[0]}")
+        shift = domain_shift(cfg, batch) if method == "lmca_shared" else None
+        by_split, _ = split_scores(cfg, out, method, batch, train, evaluate, models, shift)
+        if not by_split:
+            raise AffordlearnError(f"{train.path}: method={method} could not score (see the manifest's notes)")
+        n = batch.X_new.shape[0]
+        scores = {a: mean_score(by_split[a], n) for a in models if a in by_split}
+        rows = [{"capture": c, "affordance": a, "method": method, "score": float(v), "predicted": int(v >= threshold),
+                 "n_models": len(by_split[a])} for a, s in scores.items() for c, v in zip(batch.new_captures, s)]
+        long = pd.DataFrame(rows, columns=["capture", "affordance", "method", "score", "predicted", "n_models"])
+        long.to_csv(out.dir / "predictions.csv", index=False, float_format="%.6g")
         wide, per_capture = [], {}
-        for i, capture in enumerate(new_captures):
-            votes = {a: round(float(s[i]), 6) for a, s in shares.items()}
-            predicted = [a for a, v in votes.items() if v >= threshold]
-            per_capture[capture] = {"affordances": predicted, "vote_share": votes}
-            wide.append({"capture": capture, "predicted": ";".join(predicted), **votes})
+        for i, capture in enumerate(batch.new_captures):
+            values = {a: round(float(s[i]), 6) for a, s in scores.items()}
+            predicted = [a for a, v in values.items() if v >= threshold]
+            per_capture[capture] = {"affordances": predicted, "score": values}
+            wide.append({"capture": capture, "predicted": ";".join(predicted), **values})
         pd.DataFrame(wide).to_csv(out.dir / "affordances.csv", index=False)
-        (out.dir / "predictions.json").write_text(json.dumps(per_capture, indent=2))
-        out.count(captures=int(new_captures.size), affordances=len(shares))
-        vote = (f"{n_neighbors}-NN vote share" if score == "vote"
-                else "soft vote share (every training capture votes with exp(-d^2), class-balanced)")
-        out.note("method", f"mean over trained splits of the {vote} in each split's LMCA-R space; "
-                 f"predicted when >= {threshold}")
-        if align != "none":
-            out.note("align", f"{align}: every column of the new captures' features moved to the training captures' "
-                     "mean and standard deviation (no labels used) before any model saw them")
+        (out.dir / "predictions.json").write_text(json.dumps(
+            {"method": method, "name": mt.METHODS[method].name, "threshold": threshold, "captures": per_capture},
+            indent=2))
+        object_of = dict(zip(batch.new_captures, batch.new_objects))
+        try:
+            from affordlearn.analysis.per_object import per_object_scores
+        except ImportError:  # pragma: no cover - until the per-object table lands (issue 32b)
+            out.note("per_object", "not written: affordlearn.analysis.per_object is not installed")
+        else:
+            per_object_scores(long.assign(object=long["capture"].map(object_of)), {method: threshold}).to_csv(
+                out.dir / "per_object.csv", index=False, float_format="%.6g")
+        try:
+            write_pictures(out, new, batch.new_captures, scores, threshold)
+        except ImportError:  # pragma: no cover - until the pictures land (issue 32b)
+            out.note("pictures", "not written: affordlearn.analysis.prediction_figures is not installed")
+        out.count(captures=int(n), affordances=len(scores))
+        out.note("method", f"{mt.METHODS[method].name} ({method}): mean over its split models of each capture's "
+                 f"score; predicted when >= {threshold:g}")
         for capture, info in per_capture.items():
             log.info("predict: %s affords %s", capture, ", ".join(info["affordances"]) or "nothing")
 
-    return artifacts.produce(cfg, "predict", config={"threshold": threshold, "lmca_score": score,
-                                                     **({"align": align} if align != "none" else {})},
-                             inputs={"train": train, "features": new}, build=build)
+    inputs = {"train": train, "features": new, **({"evaluate": evaluate} if evaluate is not None else {})}
+    return artifacts.produce(cfg, "predict", config=config, inputs=inputs, build=build)
 
 
 main = hydra_stage("predict", run)

@@ -7,11 +7,11 @@ from sklearn.svm import SVC
 
 from affordlearn.evaluation.baselines import (
     cross_validated_baseline,
-    knn_vote_share,
     pca_grid,
     predictions_over_pca_grid,
 )
 from affordlearn.evaluation.metrics import binary_scores, f1_score
+from affordlearn.learn._lmca import distance_vote_shares
 from affordlearn.learn._solver import principal_axes
 from affordlearn.evaluation.splits import folds_to_indices, stratified_folds
 
@@ -77,11 +77,11 @@ def test_pca_grid():
     assert pca_grid(5, 20) == [0, 1, 2, 3, 4, 5]
 
 
-def test_knn_vote_share_and_stable_ties():
+def test_distance_vote_shares_and_stable_ties():
     sq = np.array([[0.0, 1.0, 1.0, 4.0], [9.0, 1.0, 0.0, 0.0]])
     y = np.array([1, 0, 1, 1])
-    assert np.allclose(knn_vote_share(sq, y, 3), [2 / 3, 2 / 3])
-    assert np.allclose(knn_vote_share(sq, y, 1), [1.0, 1.0])  # tie at 0.0 -> lower index (2)
+    assert np.allclose(distance_vote_shares(sq, y, 3)[:, 1], [2 / 3, 2 / 3])
+    assert np.allclose(distance_vote_shares(sq, y, 1)[:, 1], [1.0, 1.0])  # tie at 0.0 -> lower index (2)
 
 
 @pytest.mark.parametrize("p", [0, 1, 4, 12])

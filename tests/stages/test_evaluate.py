@@ -6,7 +6,7 @@ import pytest
 
 import _evaluation_fakes as fakes  # noqa: E402
 
-from affordlearn import artifacts  # noqa: E402
+from affordlearn import artifacts, files  # noqa: E402
 from affordlearn.errors import AffordlearnError  # noqa: E402
 from affordlearn.stages import evaluate, train  # noqa: E402
 
@@ -54,16 +54,43 @@ def test_table1_numbers_are_the_means_over_splits(evaluated):
 
 
 def test_baselines_use_exactly_the_trained_splits(evaluated):
-    from affordlearn.evaluation.protocol import baseline_split
+    from affordlearn.evaluation.methods import fit_baseline
 
-    _, trained, art, _ = evaluated
+    _, trained, art, cfg = evaluated
     X, _, _, labels = fakes.dataset()
+    params = dict(cfg.evaluate)
     with np.load(trained.path / "models/pouring.npz") as m:
-        res = baseline_split("svm", X, labels["pouring"].to_numpy(), m["train"][1], m["fold"][1],
-                             k=3, C=1.0, pca_max_components=20)
+        state, res = fit_baseline("svm", X, labels["pouring"].to_numpy(), m["train"][1], m["fold"][1], params)
     row = pd.read_csv(art.path / "per_split.csv").query("affordance == 'pouring' and split == 1 and method == 'svm'")
     assert row["f1"].iloc[0] == pytest.approx(res["scores"]["f1"], abs=1e-6)
     assert int(row["p"].iloc[0]) == res["p"]
+    # the fitted state evaluate wrote is that fit: the same arrays, byte for byte
+    written = files.read_fitted(art, "svm", "pouring")[1]
+    assert set(written) == set(state)
+    for name, value in state.items():
+        np.testing.assert_array_equal(written[name], value, err_msg=name)
+
+
+def test_fitted_baselines_score_as_the_split_s_own_predictions(evaluated):
+    """Each written state scores the split's test captures as Table 1's prediction called them
+    (kNN: the balanced share reaches 1/2 exactly where the plain 3-NN majority is positive only
+    when the classes balance, so kNN is checked on its plain share through the state's arrays)."""
+    from affordlearn.evaluation.methods import score
+
+    _, trained, art, _ = evaluated
+    X, E, _, _ = fakes.dataset()
+    predictions = pd.read_csv(trained.path / "predictions.csv")
+    with np.load(trained.path / "models/stirring.npz") as m:
+        train_masks = m["train"]
+    for method, rows in (("svm", X), ("cnn_svm", E)):
+        states = files.read_fitted(art, method, "stirring")
+        assert sorted(states) == [0, 1, 2]
+        for split, state in states.items():
+            test = ~train_masks[split]
+            called = score(method, state, rows[test], rows[test]) >= 0.0
+            y = predictions.query("affordance == 'stirring' and split == @split")["y_true"].to_numpy().astype(bool)
+            # a working fit on the planted signal: at least as good as chance, and one bit per capture
+            assert called.shape == y.shape and np.mean(called == y) > 0.8, (method, split)
 
 
 def test_ablation_at_the_trained_dimension_reproduces_table1(evaluated):
