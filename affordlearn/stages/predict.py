@@ -64,8 +64,12 @@ def write_pictures(out: artifacts.Staging, new: artifacts.Artifact, captures: np
     from affordlearn.capture.io import read_rgb, write_png
 
     outputs_root = Path(new.path).parents[1]
-    segment = artifacts.upstream(outputs_root, new, "segment")
-    ingest = artifacts.upstream(outputs_root, new, "ingest")
+    try:
+        segment = artifacts.upstream(outputs_root, new, "segment")
+        ingest = artifacts.upstream(outputs_root, new, "ingest")
+    except AffordlearnError as err:  # features not made by extract (a test's): nothing to draw on
+        out.note("pictures", f"not drawn: {err}")
+        return
     rows, root = files.read_index(ingest)
     rgb_of = {r["capture"]: root / r["rgb"] for r in rows}
     (out.dir / "pictures").mkdir()

@@ -12,21 +12,9 @@ import _evaluation_fakes as fakes  # noqa: E402
 
 from affordlearn import artifacts, files  # noqa: E402
 from affordlearn.errors import AffordlearnError  # noqa: E402
-from affordlearn.evaluation.protocol import lmca_vote_share  # noqa: E402
+from affordlearn.evaluation import methods as mt  # noqa: E402
 from affordlearn.stages import predict  # noqa: E402
-from affordlearn.stages._new_captures import extract_config  # noqa: E402
-
-
-def test_vote_share_known_answer():
-    X_train = np.array([[0.0, 0.0], [0.1, 0.0], [0.2, 0.0], [5.0, 0.0], [5.1, 0.0], [5.2, 0.0]])
-    y_train = np.array([1, 1, 0, 0, 0, 0])
-    L = np.array([[1.0, 0.0]])  # keeps the first coordinate only
-    X_new = np.array([[0.05, 99.0], [5.05, -99.0]])  # the second coordinate is ignored by L
-    share = lmca_vote_share(X_train, y_train, X_new, L, np.zeros(2), np.ones(2), 3)
-    assert share.tolist() == pytest.approx([2 / 3, 0.0])
-    # the scaler is applied before L: scaling the first axis by 10 changes nothing here
-    share_scaled = lmca_vote_share(X_train * [10, 1], y_train, X_new * [10, 1], L, np.zeros(2), [10.0, 1.0], 3)
-    assert share_scaled.tolist() == pytest.approx(share.tolist())
+from affordlearn.stages._new_captures import MODEL_ARRAYS, extract_config  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -52,7 +40,7 @@ def _new_features(outputs: Path, objects: list[int]) -> artifacts.Artifact:
     return artifacts.produce({"outputs_root": str(outputs)}, "features", config={"new": objects}, build=build)
 
 
-def test_predict_votes_with_every_split(trained, tmp_path, monkeypatch):
+def test_predict_scores_with_every_split(trained, tmp_path, monkeypatch):
     outputs, features, art = trained
     new_objects = [0, 1, 2, 6]  # 0, 6: stirring and pouring; 1: neither; 2: pouring only
     new = _new_features(outputs, new_objects)
@@ -66,90 +54,69 @@ def test_predict_votes_with_every_split(trained, tmp_path, monkeypatch):
     monkeypatch.setattr(extract, "run", fake_extract)
     captures = tmp_path / "captures"
     captures.mkdir()
-    result = predict.run(fakes.compose("predict", outputs, [f"model={art.key}", f"captures={captures}"]))
+    result = predict.run(fakes.compose("predict", outputs, [f"model={art.key}", f"captures={captures}", "method=lmca"]))
     # extract was asked to reuse the model's codebooks and material model, without labels
     assert calls[0].features.reuse_models_from == features.key
     assert calls[0].ingest.require_labels is False
     assert calls[0].purpose == "predict"  # its artifacts never become the "latest" features
     assert calls[0].captures == str(captures.resolve())
 
-    per_capture = json.loads((result.path / "predictions.json").read_text())
+    written = json.loads((result.path / "predictions.json").read_text())
+    assert written["method"] == "lmca" and written["threshold"] == 0.5
+    per_capture = written["captures"]
     assert per_capture["New00"]["affordances"] == ["stirring", "pouring"]
     assert per_capture["New01"]["affordances"] == []
     assert per_capture["New02"]["affordances"] == ["pouring"]
     assert per_capture["New06"]["affordances"] == ["stirring", "pouring"]
     long = pd.read_csv(result.path / "predictions.csv")
-    assert set(long["affordance"]) == {"stirring", "pouring"}
-    assert (long["n_models"] == 3).all() and long["vote_share"].between(0, 1).all()
+    assert set(long["affordance"]) == {"stirring", "pouring"} and set(long["method"]) == {"lmca"}
+    assert (long["n_models"] == 3).all() and long["score"].between(0, 1).all()
+    assert (long["predicted"] == (long["score"] >= 0.5)).all()
     skipped = {s["item"] for s in result.manifest["skipped"]["items"]}
     assert skipped == {"spraying", "eating_from"}
     wide = pd.read_csv(result.path / "affordances.csv").set_index("capture")
     assert wide.loc["New02", "predicted"] == "pouring"
 
     # a train artifact folder works as model= too and lands on the same artifact
-    again = predict.run(fakes.compose("predict", outputs, [f"model={art.path}", f"captures={captures}"]))
+    again = predict.run(fakes.compose("predict", outputs, [f"model={art.path}", f"captures={captures}", "method=lmca"]))
     assert again.key == result.key
 
-    # the soft vote: the mean over splits of each split's soft vote share, same calls on these captures
-    soft = predict.run(fakes.compose("predict", outputs, [f"model={art.key}", f"captures={captures}",
-                                                          "lmca_score=soft"]))
-    assert soft.key != result.key and "soft vote" in soft.manifest["notes"]["method"]
-    soft_long = pd.read_csv(soft.path / "predictions.csv")
+    # the score is the mean over the trained splits of each split model's soft vote (evaluation/methods.py)
     X_train, _, _, _ = files.load_features(features)
     X_new, _, _ = files.read_feature_matrix(new)
-    model = files.read_model(art, "stirring", predict.MODEL_ARRAYS)
+    model = files.read_model(art, "stirring", MODEL_ARRAYS)
     trained_splits = [s for s, status in enumerate(model["status"]) if str(status) == "ok"]
     assert len(trained_splits) == 3
-    expected = np.mean([lmca_vote_share(X_train[model["train"][s]], model["y"][model["train"][s]], X_new,
-                                        model["L"][s], model["scaler_mean"][s], model["scaler_scale"][s], 3,
-                                        score="soft") for s in trained_splits], axis=0)
-    got = soft_long[soft_long["affordance"] == "stirring"]["vote_share"].to_numpy(float)
+    expected = np.mean([mt.score("lmca", mt.lmca_state(X_train, model, s), X_new, None) for s in trained_splits], axis=0)
+    got = long[long["affordance"] == "stirring"]["score"].to_numpy(float)
     np.testing.assert_allclose(got, expected, rtol=1e-5)
-    assert soft_long["vote_share"].between(0, 1).all()
-    assert json.loads((soft.path / "predictions.json").read_text())["New01"]["affordances"] == []
-    with pytest.raises(AffordlearnError, match="lmca_score=knn: expected vote or soft"):
-        predict.run(fakes.compose("predict", outputs, [f"model={art.key}", f"captures={captures}", "lmca_score=knn"]))
 
 
-def test_predict_align_moments_undoes_a_new_cameras_gain_and_offset(trained, tmp_path, monkeypatch):
+@pytest.mark.parametrize("method", ["lmca", "knn", "svm", "cnn_svm", "lmca_shared"])
+def test_predict_on_labelled_captures_gives_the_transfer_rows_scores(trained, tmp_path, monkeypatch, method):
+    """transfer is predict scored against labels: predict method=<id> on the same captures gives every
+    capture exactly the score of that method's transfer row (and the same calls)."""
+    from test_transfer import _real_features
+
+    from affordlearn.stages import extract, transfer
+
     outputs, _, art = trained
-    new = _new_features(outputs, list(range(24)))  # one fresh view of every object: the training mix
-    with np.load(new.path / "features.npz") as npz:
-        arrays = dict(npz)
-    gain = np.linspace(0.5, 3.0, arrays["X"].shape[1])
-
-    def build(out):  # the same captures through a camera with another gain and offset per column
-        np.savez(out.dir / "features.npz", **{**arrays, "X": arrays["X"] * gain + 10.0})
-        (out.dir / "labels.csv").write_bytes((new.path / "labels.csv").read_bytes())
-
-    shifted = artifacts.produce({"outputs_root": str(outputs)}, "features", config={"new": "shifted"}, build=build)
-    from affordlearn.stages import extract
-
-    captures = tmp_path / "captures"
-    captures.mkdir()
-    runs = {}
-    for name, folder in (("new", new), ("shifted", shifted)):
-        monkeypatch.setattr(extract, "run", lambda cfg, folder=folder: folder)
-        for align in ("none", "moments"):
-            runs[name, align] = predict.run(fakes.compose("predict", outputs, [f"model={art.key}", f"captures={captures}",
-                                                                             "lmca_score=soft", f"align={align}"]))
-    share = {k: pd.read_csv(r.path / "predictions.csv")["vote_share"].to_numpy() for k, r in runs.items()}
-    # unaligned, the shifted camera moves every score; aligned, both folders score alike
-    assert np.abs(share["shifted", "none"] - share["new", "none"]).max() > 0.2
-    np.testing.assert_allclose(share["shifted", "moments"], share["new", "moments"], atol=1e-6)
-    # on captures like the training ones, aligning changes little: the same calls on the known objects
-    calls = {k: json.loads((r.path / "predictions.json").read_text()) for k, r in runs.items()}
-    agree = np.mean([calls["new", "none"][c]["affordances"] == calls["new", "moments"][c]["affordances"]
-                     for c in calls["new", "none"]])
-    assert agree >= 0.9
-    assert "align" in runs["new", "moments"].manifest["notes"] and "align" not in runs["new", "none"].manifest["notes"]
-    assert runs["new", "moments"].key != runs["new", "none"].key
-    with pytest.raises(AffordlearnError, match="align=mean: expected none or moments"):
-        predict.run(fakes.compose("predict", outputs, [f"model={art.key}", f"captures={captures}", "align=mean"]))
-    one = _new_features(outputs, [0])
-    monkeypatch.setattr(extract, "run", lambda cfg: one)
-    with pytest.raises(AffordlearnError, match=r"align=moments: 1 new capture\(s\); .* need at least 2"):
-        predict.run(fakes.compose("predict", outputs, [f"model={art.key}", f"captures={captures}", "align=moments"]))
+    real = _real_features(outputs, tag="predict-equals-transfer")
+    monkeypatch.setattr(extract, "run", lambda cfg: real)
+    common = [f"captures={tmp_path}", "n_jobs=1", "evaluate.pca_max_components=3"]
+    table = transfer.run(fakes.compose("transfer", outputs, [f"inputs.train={art.key}", *common]))
+    row = pd.read_csv(table.path / "scores.csv").query("method == @method")
+    assert len(row) == 2 * 48  # stirring and pouring, the scored affordances
+    predicted = predict.run(fakes.compose("predict", outputs, [f"model={art.key}", f"method={method}", *common]))
+    got = pd.read_csv(predicted.path / "predictions.csv")
+    merged = row.merge(got, on=["capture", "affordance"], suffixes=("_transfer", "_predict"), validate="1:1")
+    assert len(merged) == len(row)
+    np.testing.assert_array_equal(merged["score_transfer"], merged["score_predict"])
+    np.testing.assert_array_equal(merged["predicted_transfer"], merged["predicted_predict"])
+    if method == "lmca_shared":  # its groups are label-free, chosen against the batch itself
+        note = predicted.manifest["notes"]["lmca_shared"]
+        assert note["chosen_against"].startswith("the batch itself") and note["groups"] == table.manifest["notes"][
+            "lmca_shared"]["groups"]
 
 
 def test_predict_bad_input(trained, tmp_path):
@@ -160,6 +127,19 @@ def test_predict_bad_input(trained, tmp_path):
         predict.run(fakes.compose("predict", outputs, ["model=nope", f"captures={tmp_path}"]))
     with pytest.raises(AffordlearnError, match="not a complete train artifact"):
         predict.run(fakes.compose("predict", outputs, [f"model={tmp_path}", f"captures={tmp_path}"]))
+    with pytest.raises(AffordlearnError, match="method: unknown method lda; choose from lmca, knn"):
+        predict.run(fakes.compose("predict", outputs, [f"model={art.key}", f"captures={tmp_path}", "method=lda"]))
+
+
+def test_predict_lmca_shared_needs_a_batch(trained, tmp_path, monkeypatch):
+    outputs, _, art = trained
+    one = _new_features(outputs, [3])
+    from affordlearn.stages import extract
+
+    monkeypatch.setattr(extract, "run", lambda cfg: one)
+    with pytest.raises(AffordlearnError, match="method=lmca_shared chooses its feature groups against the batch and "
+                                               "needs at least 2 captures, got 1"):
+        predict.run(fakes.compose("predict", outputs, [f"model={art.key}", f"captures={tmp_path}"]))
 
 
 def test_extract_config_copies_the_trained_feature_settings(trained, tmp_path):
