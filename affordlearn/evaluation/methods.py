@@ -99,7 +99,9 @@ def fit_baseline(method: str, X: np.ndarray, y: np.ndarray, train: np.ndarray, f
 
 def _baseline_state(kind: str, Xs_train: np.ndarray, y_train: np.ndarray, p: int, *, C: float,
                     loss: str) -> dict[str, np.ndarray]:
-    """The fit :func:`~affordlearn.evaluation.baselines.baseline_scores` makes at p, as arrays."""
+    """The baseline fitted on all training rows at PCA dimension p (0: none), as arrays: the PCA's mean
+    and axes, and kNN's training rows in that space or the SVM's weights (one class: that class's
+    constant decision value, +1 or -1)."""
     D = Xs_train.shape[1]
     mean, components = np.zeros(D), np.zeros((0, D))
     Z = np.asarray(Xs_train, dtype=np.float64)

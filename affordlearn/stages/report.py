@@ -254,22 +254,18 @@ def matching_transfer(cfg, evaluate: artifacts.Artifact) -> artifacts.Artifact |
 
 
 def _vote_sentence(transfer: artifacts.Artifact) -> str:
-    notes = transfer.manifest.get("notes", {}).get("shared_groups") or {}
+    notes = transfer.manifest.get("notes", {}).get("lmca_shared") or {}
     groups = ""
-    if notes:
+    if isinstance(notes, dict) and notes.get("groups") is not None:
         cnn = (f", and the first {notes['cnn_components']} principal components of the CNN embedding"
                if notes.get("cnn_components") else "")
-        groups = f" The shared groups: {', '.join(notes['groups'])} ({notes['columns']} columns){cnn}."
-    if transfer.config.get("lmca_score", "vote") == "soft":
-        lmca = ("Every LMCA-R row scores a capture by a soft vote in the learnt space: each synthetic training "
-                "capture votes with weight exp(-d^2), d in units of LMCA-R's margin, and each class's weights are "
-                "averaged over its size, so the score is continuous and ROC AUC can rank by it. ")
-    else:
-        lmca = ""
-    if transfer.config.get("vote", "plain") == "balanced":
-        return (lmca + "The k-NN votes weigh one over their class's training size, since the real share of positives "
-                "is unknown (a prior shift); this moves the calls at the 0.5 threshold, not the AUC." + groups)
-    return lmca + "The k-NN votes are the paper's plain majority." + groups
+        groups = f" LMCA-R shared's groups: {', '.join(notes['groups'])} ({notes['columns']} columns){cnn}."
+    # evaluation/methods.py: how each method scores (one way each, no setting)
+    return ("Every LMCA-R row scores a capture by a soft vote in the learnt space: each synthetic training "
+            "capture votes with weight exp(-d^2), d in units of LMCA-R's margin, and each class's weights are "
+            "averaged over its size, so the score is continuous and ROC AUC can rank by it. kNN's votes weigh one "
+            "over their class's training size, since the real share of positives is unknown (a prior shift); this "
+            "moves the calls at the 0.5 threshold, not the AUC." + groups)
 
 
 def _transfer(transfer: artifacts.Artifact | None, figures: _Figures) -> list[doc.Block]:
@@ -285,7 +281,7 @@ def _transfer(transfer: artifacts.Artifact | None, figures: _Figures) -> list[do
         f"The model trained on the synthetic data only, scored on {counts.get('captures', '?')} real captures of "
         f"{counts.get('objects', '?')} objects ({dataset}) over the {counts.get('affordances', '?')} affordances "
         "with a positive and a negative real object. LMCA-R: the 25 split models' mean vote share; kNN, SVM, CNN-SVM: the same 25 training splits, each with its CV-chosen PCA dimension, "
-        "score averaged over the splits. LMCA-R, shared groups (when shown): LMCA-R cross-validated and fitted "
+        "score averaged over the splits (the models evaluate fitted). LMCA-R shared: LMCA-R cross-validated and fitted "
         "on the same splits using only the feature groups synthetic and real captures share (the groups the "
         "diagnostic below cannot tell apart, chosen from the features alone, never from a real label). "
         f"{_vote_sentence(transfer)} Cells: F1 / ROC AUC of the score (accuracy %); the label-blind answers "

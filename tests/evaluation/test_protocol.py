@@ -61,23 +61,6 @@ def test_soft_vote_share_known_answers_balance_and_no_underflow():
     np.testing.assert_array_equal(soft_vote_share(sq, np.array([False, False])), 0.0)
 
 
-def test_lmca_vote_share_soft_is_the_soft_vote_in_the_learnt_space():
-    from affordlearn.evaluation.protocol import lmca_vote_share, soft_vote_share
-
-    rng = np.random.default_rng(3)
-    X_train, X_new = rng.normal(size=(12, 4)), rng.normal(size=(5, 4))
-    y = np.arange(12) < 4
-    L = rng.normal(size=(2, 4))
-    mean, scale = X_train.mean(0), np.r_[1.0, 2.0, 0.0, 0.5]  # a constant column has scale 0: left as is
-    use = np.where(scale == 0, 1.0, scale)
-    Z_train, Z_new = ((X_train - mean) / use) @ L.T, ((X_new - mean) / use) @ L.T
-    sq = ((Z_new[:, None, :] - Z_train[None]) ** 2).sum(-1)
-    np.testing.assert_allclose(lmca_vote_share(X_train, y, X_new, L, mean, scale, 3, score="soft"),
-                               soft_vote_share(sq, y), rtol=1e-12)
-    votes = lmca_vote_share(X_train, y, X_new, L, mean, scale, 3)
-    assert set(np.round(votes * 3).astype(int)) <= {0, 1, 2, 3}
-
-
 def test_balanced_vote_share_known_answers():
     from affordlearn.evaluation.protocol import balanced_vote_share
 

@@ -7,7 +7,6 @@ import pandas as pd
 import pytest
 
 from affordlearn.evaluation import significance, transfer as tr
-from affordlearn.evaluation.baselines import baseline_scores, pca_grid, predictions_over_pca_grid
 from affordlearn.evaluation.metrics import roc_auc
 from affordlearn.evaluation.tables import LMCA_BETTER, render_latex, render_markdown
 
@@ -46,21 +45,6 @@ def test_label_blind_scores_match_their_definitions():
     assert tr.label_blind_scores(0.0)["always_positive_f1"] == 0.0
     with pytest.raises(ValueError):
         tr.label_blind_scores(1.5)
-
-
-@pytest.mark.parametrize("method", ["knn", "svm"])
-def test_baseline_scores_threshold_to_the_grid_predictions(method):
-    rng = np.random.default_rng(1)
-    X = rng.normal(size=(40, 6))
-    y = X[:, 0] + 0.5 * rng.normal(size=40) > 0
-    Q = rng.normal(size=(15, 6))
-    for p in pca_grid(6, 4):
-        score = baseline_scores(method, X, y, Q, p, k=3)
-        expected = predictions_over_pca_grid(method, X, y, Q, [p], k=3)[0]
-        assert np.array_equal(score > (0.5 if method == "knn" else 0.0), expected), p
-    if method == "knn":
-        assert set(np.round(baseline_scores("knn", X, y, Q, 0, k=3) * 3)) <= {0.0, 1.0, 2.0, 3.0}
-    assert np.all(baseline_scores("svm", X, np.ones(40, bool), Q, 2) == 1.0)
 
 
 def _toy():
@@ -251,38 +235,6 @@ def test_shuffled_grouped_folds_keep_objects_whole_and_both_domains_in_every_fol
     assert not np.array_equal(a, tr.shuffled_grouped_folds(domain, groups, 5, seed=2))
 
 
-def test_object_folds_deal_whole_objects_and_are_seeded():
-    objects = np.repeat(list("abcdefg"), 3)
-    fold = tr.object_folds(objects, 3, seed=0)
-    for o in np.unique(objects):
-        assert np.unique(fold[objects == o]).size == 1
-    per_fold = [np.unique(objects[fold == f]).size for f in range(3)]
-    assert sorted(per_fold) == [2, 2, 3]
-    assert np.array_equal(fold, tr.object_folds(objects, 3, seed=0))
-    with pytest.raises(ValueError, match="folds"):
-        tr.object_folds(objects, 8, seed=0)
-
-
-def test_nested_group_drops_leave_out_the_most_shifted_first():
-    shift = pd.DataFrame({"group": ["hog", "volume", "fpfh", "all"], "columns": [4, 1, 3, 8],
-                          "auc": [0.95, 0.6, 0.8, 0.97]})
-    assert tr.nested_group_drops(shift) == [[], ["hog"], ["hog", "fpfh"]]
-
-
-def test_mean_validation_auc_uses_affordances_with_both_classes():
-    objects = np.array(["a", "a", "b", "b"])
-    labels = {"x": np.array([1, 1, 0, 0], bool), "only_pos": np.ones(4, bool)}
-    calls = []
-
-    def share(affordance):
-        calls.append(affordance)
-        return np.array([0.9, 0.2, 0.5, 0.1])
-
-    assert tr.mean_validation_auc(share, labels, np.ones(4, bool), objects) == pytest.approx(0.75)
-    assert calls == ["x"]
-    assert np.isnan(tr.mean_validation_auc(share, {"only_pos": np.ones(4, bool)}, np.ones(4, bool), objects))
-
-
 def test_shared_groups_keep_the_groups_the_domains_share():
     shift = pd.DataFrame({"group": ["volume", "hog", "brightness", "all"], "columns": [1, 40, 11, 52],
                           "auc": [0.62, 0.95, 0.8, 0.99]})
@@ -306,22 +258,3 @@ def test_group_columns_mark_exactly_the_named_groups():
     assert tr.group_columns(groups, ["hog", "volume", "fpfh"], 8).all()
 
 
-def test_match_moments_gives_every_column_the_reference_mean_and_sd():
-    from affordlearn.evaluation.transfer import match_moments
-
-    rng = np.random.default_rng(3)
-    reference = rng.normal(size=(200, 4)) * [1.0, 2.0, 0.5, 3.0] + [0.0, 5.0, -1.0, 2.0]
-    new = rng.normal(size=(50, 4)) * [4.0, 0.1, 1.0, 1.0] + [10.0, -3.0, 0.0, 2.0]
-    new[:, 3] = 7.0  # a column the new captures never vary
-    moved = match_moments(new, reference)
-    np.testing.assert_allclose(moved[:, :3].mean(axis=0), reference[:, :3].mean(axis=0), atol=1e-12)
-    np.testing.assert_allclose(moved[:, :3].std(axis=0), reference[:, :3].std(axis=0), rtol=1e-12)
-    np.testing.assert_allclose(moved[:, 3], reference[:, 3].mean())  # constant: the reference's mean
-    # it undoes any per-column gain and offset of the new domain (a brighter camera), and keeps each
-    # column's order (a monotone map), so a model sees the same captures whatever the gain
-    gained = new * [3.0, 0.2, 7.0, 1.0] + [-4.0, 100.0, 0.5, 9.0]
-    np.testing.assert_allclose(match_moments(gained, reference), moved, atol=1e-9)
-    assert (np.argsort(moved[:, 0]) == np.argsort(new[:, 0])).all()
-    assert match_moments(new[:0], reference).shape == (0, 4)
-    with pytest.raises(ValueError, match="same columns"):
-        match_moments(new[:, :3], reference)

@@ -57,7 +57,7 @@ def _fake_transfer(root, evaluate, shared_auc, purpose_note=None):
     def build(out):
         pd.DataFrame([{"affordance": "hanging", "lmca_f1": 0.1, "lmca_auc": 0.5},
                       {"affordance": "average", "lmca_f1": 0.4, "lmca_auc": 0.8, "cnn_svm_f1": 0.5, "cnn_svm_auc": 0.85,
-                       "lmca_invariant_f1": 0.6, "lmca_invariant_auc": shared_auc}]).to_csv(out.dir / "transfer.csv",
+                       "lmca_shared_f1": 0.6, "lmca_shared_auc": shared_auc}]).to_csv(out.dir / "transfer.csv",
                                                                                            index=False)
 
     return artifacts.produce(cfg, "transfer", config={"shared": shared_auc}, inputs={"train": train}, build=build)
@@ -73,14 +73,14 @@ def test_spread_takes_each_seeds_transfer_table_when_there(tmp_path):
     _fake_transfer(tmp_path / "seeds" / "1", extra, 0.84)
     art = seeds.run(_compose(tmp_path, ["seeds.extra=[1]"]))
     per_seed = pd.read_csv(art.file("seeds.csv"))
-    assert per_seed["transfer_lmca_invariant_auc"].tolist() == [0.86, 0.84]
+    assert per_seed["transfer_lmca_shared_auc"].tolist() == [0.86, 0.84]
     assert per_seed["transfer_cnn_svm_f1"].tolist() == [0.5, 0.5]
     assert "transfer_knn_auc" not in per_seed.columns  # a method the transfer tables lack
     spread = pd.read_csv(art.file("spread.csv")).set_index("quantity")
-    assert spread.loc["transfer_lmca_invariant_auc", "mean"] == pytest.approx(0.85)
-    assert spread.loc["transfer_lmca_invariant_auc", "std"] == pytest.approx(pd.Series([0.86, 0.84]).std(), rel=1e-5)  # %.6g
+    assert spread.loc["transfer_lmca_shared_auc", "mean"] == pytest.approx(0.85)
+    assert spread.loc["transfer_lmca_shared_auc", "std"] == pytest.approx(pd.Series([0.86, 0.84]).std(), rel=1e-5)  # %.6g
     assert "transfer_key" not in spread.index and spread.loc["lmca_f1", "mean"] == pytest.approx(0.65)
-    assert "| transfer_lmca_invariant_auc | 0.850 \u00b1 0.014 | 0.840 - 0.860 |  |" in art.file("spread.md").read_text()
+    assert "| transfer_lmca_shared_auc | 0.850 \u00b1 0.014 | 0.840 - 0.860 |  |" in art.file("spread.md").read_text()
     assert "synthetic-to-real table's mean F1 and ROC AUC" in seeds.transfer_spread_text(art)
 
 
@@ -95,6 +95,6 @@ def test_a_transfer_of_another_training_is_not_that_seeds(tmp_path):
     assert seeds.transfer_for(tmp_path, main).key == mine.key
     art = seeds.run(_compose(tmp_path, ["seeds.extra=[1]"]))  # seed 1 has none: its cells are empty
     per_seed = pd.read_csv(art.file("seeds.csv"))
-    assert per_seed["transfer_lmca_invariant_auc"].iloc[0] == 0.86 and pd.isna(per_seed["transfer_lmca_invariant_auc"].iloc[1])
+    assert per_seed["transfer_lmca_shared_auc"].iloc[0] == 0.86 and pd.isna(per_seed["transfer_lmca_shared_auc"].iloc[1])
     spread = pd.read_csv(art.file("spread.csv")).set_index("quantity")
-    assert spread.loc["transfer_lmca_invariant_auc", "n_seeds"] == 1
+    assert spread.loc["transfer_lmca_shared_auc", "n_seeds"] == 1
