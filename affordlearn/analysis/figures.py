@@ -123,17 +123,25 @@ def kl_heatmap(names: list[str], matrix: np.ndarray, k_nearest: int = 3) -> Figu
     return fig
 
 
+#: Maps per row of an importance panel (a predict batch can hold many objects).
+PANEL_COLUMNS = 6
+
+
 def importance_panel(affordance: str, images: list[np.ndarray], captions: list[str]) -> Figure:
-    """Rendered importance maps of several objects side by side, with the blue-red colour bar."""
+    """Rendered importance maps of several objects side by side (rows of at most ``PANEL_COLUMNS``),
+    with the blue-red colour bar."""
     n = max(len(images), 1)
-    fig = Figure(figsize=(2.6 * n + 0.9, 3.3), dpi=100, layout="constrained")
-    axes = fig.subplots(1, n, squeeze=False)[0]
+    n_rows, n_columns = -(-n // PANEL_COLUMNS), min(n, PANEL_COLUMNS)
+    fig = Figure(figsize=(2.6 * n_columns + 0.9, 3.3 * n_rows), dpi=100, layout="constrained")
+    axes = fig.subplots(n_rows, n_columns, squeeze=False).ravel()
     for ax, image, caption in zip(axes, images, captions):
         ax.imshow(image, interpolation="nearest")
         ax.set_title(caption, fontsize=8)
     for ax in axes:
         ax.set_xticks([])
         ax.set_yticks([])
+    for ax in axes[len(images) :]:
+        ax.set_axis_off()  # the rest of the last row
     colourbar = fig.colorbar(ScalarMappable(cmap=BLUE_RED), ax=list(axes), shrink=0.85, label="point importance / max")
     colourbar.set_ticks([0, 0.5, 1])
     fig.suptitle(f"{display_name(affordance)}: where the selected point features lie", fontsize=10)

@@ -6,7 +6,7 @@ force: false               # rerun even when a complete artifact exists
 n_jobs: 2                  # worker processes (runtime only: not part of artifact keys)
 on_error: skip             # skip | fail: what a bad item (capture, affordance) does
 # explicit input artifact keys (null: the latest complete artifact), e.g. inputs.segment=3f2a9c1b0d4e
-inputs: {synth: null, ingest: null, segment: null, features: null, train: null, evaluate: null,
+inputs: {synth: null, ingest: null, segment: null, features: null, train: null, evaluate: null, predict: null,
          select: null, associate: null, project: null, feature_models: null, seeds: null, transfer: null}
 
 hydra:

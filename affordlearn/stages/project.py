@@ -11,6 +11,12 @@ for each part-bound affordance (``project.part_bound``) the lift is the share of
 the afforded part divided by that part's share of the object's points, computed with each split's
 own transform on that split's positive test captures, averaged per capture, then per object, and
 given with a bootstrap interval over objects (``lift.{csv,md}``, ``figures/lift.png``).
+
+With ``inputs.predict=<key>`` the maps are of a predict artifact's new captures: the transforms
+are those of its model (its ``train`` input), the codes and colour images those of its new
+captures (its ``features`` input, then that one's segment and ingest). New captures need no
+labels, so every trained affordance is drawn on every new object, each by its view with the most
+points; there is no lift (it is measured on the train artifact's own test captures).
 """
 
 from __future__ import annotations
@@ -76,14 +82,30 @@ def choose_captures(labels: pd.DataFrame, affordance: str, n_objects: int, rng: 
     objects = sorted(positives["object"].unique())
     chosen = []
     for obj in rng.permutation(np.array(objects, dtype=object)):
-        views = sorted(positives.loc[positives["object"] == obj, "capture"])
-        counts = [n_points(c) for c in views]
-        if max(counts, default=0) == 0:
+        view = _fullest_view(positives.loc[positives["object"] == obj, "capture"], n_points)
+        if view is None:
             continue
-        chosen.append((str(obj), views[int(np.argmax(counts))]))
+        chosen.append((str(obj), view))
         if len(chosen) == n_objects:
             break
     return chosen
+
+
+def every_object(labels: pd.DataFrame, n_points) -> list[tuple[str, str]]:
+    """(object, capture) pairs: every object with a usable capture, by its view with most points."""
+    chosen = []
+    for obj in sorted(labels["object"].unique()):
+        view = _fullest_view(labels.loc[labels["object"] == obj, "capture"], n_points)
+        if view is not None:
+            chosen.append((str(obj), view))
+    return chosen
+
+
+def _fullest_view(captures, n_points) -> str | None:
+    """The capture with most points (the first in name order on a tie), None when none has any."""
+    views = sorted(captures)
+    counts = [n_points(c) for c in views]
+    return views[int(np.argmax(counts))] if max(counts, default=0) > 0 else None
 
 
 class _PartTruth:
@@ -200,8 +222,15 @@ def lift_cells(frame: pd.DataFrame, confidence: float) -> tuple[list[str], list[
 
 def run(cfg) -> artifacts.Artifact:
     outputs_root = cfg.get("outputs_root", "outputs")
-    train = artifacts.resolve_input(cfg, "train")
-    features = artifacts.upstream(outputs_root, train, "features")
+    predict = artifacts.resolve_input(cfg, "predict") if (cfg.get("inputs") or {}).get("predict") else None
+    if predict is None:
+        train = artifacts.resolve_input(cfg, "train")
+        features = artifacts.upstream(outputs_root, train, "features")
+    else:
+        train, features = (predicted_from(outputs_root, predict, name) for name in ("train", "features"))
+        if (cfg.get("inputs") or {}).get("train") and str(cfg.inputs.train) != train.key:
+            raise AffordlearnError(f"inputs.train={cfg.inputs.train}: predict artifact {predict.key} was made "
+                                   f"with train artifact {train.key} (mixed inputs); pass one of them")
     segment = artifacts.upstream(outputs_root, features, "segment")
     ingest = artifacts.upstream(outputs_root, segment, "ingest")
     settings = cfg.project
@@ -210,12 +239,19 @@ def run(cfg) -> artifacts.Artifact:
         columns = read_columns(features)
         groups = read_groups(features, len(columns))
         labels, affordances = read_labels(features)
+        if predict is not None:
+            trained_on = artifacts.upstream(outputs_root, train, "features")
+            if not np.array_equal(read_columns(trained_on), columns):
+                raise AffordlearnError(f"{features.path / 'features.npz'}: columns differ from those of the "
+                                       f"model's features {trained_on.key}")
+            affordances = read_labels(trained_on)[1]  # the new captures need no labels
         intrinsics = read_intrinsics(features)
         colour_paths = _colour_paths(ingest)
         point_groups = [g.name for g in groups if g.point_based]
         if not point_groups:
             raise AffordlearnError(f"{features.path / 'groups.csv'}: no point-based groups to project")
         codes = _Codes(features, point_groups)
+        new_objects = every_object(labels, codes.n_points) if predict is not None else None
         transforms = trained_affordances(train, affordances, len(columns), out)
         rendered: dict[str, list[str]] = {}
         weight_rows = []
@@ -229,11 +265,14 @@ def run(cfg) -> artifacts.Artifact:
             if not any(w.sum() > 0 for w in group_weights.values()):
                 out.skip(affordance, "the transforms dropped every point-based feature: nothing to project")
                 continue
-            if affordance not in labels.columns:
+            if predict is not None:
+                chosen = new_objects
+            elif affordance not in labels.columns:
                 out.skip(affordance, f"{features.path / 'labels.csv'}: no label column, cannot pick positive objects")
                 continue
-            rng = np.random.default_rng([int(cfg.seed), index])
-            chosen = choose_captures(labels, affordance, int(settings.objects_per_affordance), rng, codes.n_points)
+            else:
+                rng = np.random.default_rng([int(cfg.seed), index])
+                chosen = choose_captures(labels, affordance, int(settings.objects_per_affordance), rng, codes.n_points)
             panel_images, captions = [], []
             for obj, capture in chosen:
                 arrays = codes.get(capture)
@@ -264,12 +303,16 @@ def run(cfg) -> artifacts.Artifact:
             if panel_images:
                 save_figure(figures.importance_panel(affordance, panel_images, captions), out.dir / "figures" / affordance,
                             list(settings.formats), dpi=int(settings.dpi))
-            if len(panel_images) < int(settings.objects_per_affordance):
+            if predict is None and len(panel_images) < int(settings.objects_per_affordance):
                 out.log.warning("%s: rendered %d of %d objects (usable positive objects)", affordance, len(panel_images), int(settings.objects_per_affordance))
 
-        truth = part_truth(outputs_root, ingest)
+        truth = part_truth(outputs_root, ingest) if predict is None else None
         bound = {str(a): [str(p) for p in parts] for a, parts in (settings.get("part_bound") or {}).items()}
-        if truth is None:
+        if predict is not None:
+            out.note("lift", "not measured on a predict artifact's new captures: it needs the train artifact's "
+                     "test captures (run project on the train artifact)")
+            out.note("captures", f"every new object of predict artifact {predict.key}, by its view with most points")
+        elif truth is None:
             out.note("lift", "no synth part labels upstream (real data, or a synth artifact without truth/part_names.csv)")
         elif bound:
             confidence = float(settings.lift_confidence)
@@ -304,8 +347,18 @@ def run(cfg) -> artifacts.Artifact:
         out.note("rendering", "points projected with the features artifact's intrinsics, z-buffered disc splats over the dimmed colour image, cropped")
 
     config = {"project": settings, "seed": cfg.seed}
+    inputs = {"train": train, "features": features, "segment": segment, "ingest": ingest}
     return artifacts.produce(cfg, "project", config=config,
-                             inputs={"train": train, "features": features, "segment": segment, "ingest": ingest}, build=build)
+                             inputs=inputs if predict is None else {"predict": predict, **inputs}, build=build)
+
+
+def predicted_from(outputs_root, predict: artifacts.Artifact, name: str) -> artifacts.Artifact:
+    """The artifact a predict artifact names as its input ``name`` (``train``: the model;
+    ``features``: the new captures' features)."""
+    ref = (predict.manifest.get("inputs") or {}).get(name)
+    if not ref:
+        raise AffordlearnError(f"{predict.path / artifacts.MANIFEST}: predict artifact {predict.key} has no {name} input")
+    return artifacts.load_reference(outputs_root, ref)
 
 
 main = hydra_stage("project", run)

@@ -112,3 +112,89 @@ def test_no_lift_without_part_labels(tmp_path):
     art = project.run(fakes.compose("project", pipeline["outputs"], ["project.objects_per_affordance=1"]))
     assert not (art.path / "lift.csv").exists()
     assert "no synth part labels" in art.manifest["notes"]["lift"]
+
+
+def _predict_artifact(pipeline, root: Path):
+    """A predict artifact of two new objects (three views of one, one of the other), made with the
+    fake train artifact: new colour images, masks and per-point codes whose FPFH codewords are
+    flipped against the training captures' (codeword 0, rolling's, now on the lower half)."""
+    from affordlearn import artifacts
+
+    outputs, cfg = pipeline["outputs"], {"outputs_root": str(pipeline["outputs"])}
+    dataset = root / "new_captures"
+    new = [("Jar000", "Jar", 0), ("Jar001", "Jar", 1), ("Jar002", "Jar", 2), ("Top000", "Top", 4)]
+    for capture, obj, _ in new:
+        (dataset / obj).mkdir(parents=True, exist_ok=True)
+        cv2.imwrite(str(dataset / obj / f"{capture}_rgb.png"), np.full((120, 160, 3), 90, np.uint8))
+
+    def build_ingest(out):
+        (out.dir / "dataset.json").write_text(f'{{"root": "{dataset}"}}')
+        pd.DataFrame([{"capture": c, "object": o, "rgb": f"{o}/{c}_rgb.png", "depth": f"{o}/{c}_depth.png"}
+                      for c, o, _ in new]).to_csv(out.dir / "index.csv", index=False)
+
+    ingest = artifacts.produce(cfg, "ingest", config={"new": 1}, inputs={}, build=build_ingest)
+    segment = artifacts.produce(cfg, "segment", config={"new": 1}, inputs={"ingest": ingest}, build=lambda out: None)
+
+    def build_features(out):
+        train_features = pipeline["features"]
+        with np.load(train_features.file("features.npz")) as data:
+            columns = data["columns"]
+        np.savez(out.dir / "features.npz", X=np.zeros((len(new), columns.size)), captures=np.array([c for c, _, _ in new]),
+                 columns=columns)
+        (out.dir / "groups.csv").write_bytes(train_features.file("groups.csv").read_bytes())
+        (out.dir / "intrinsics.json").write_bytes(train_features.file("intrinsics.json").read_bytes())
+        pd.DataFrame({"capture": [c for c, _, _ in new], "object": [o for _, o, _ in new]}).to_csv(out.dir / "labels.csv", index=False)
+        (out.dir / "codes").mkdir()
+        for capture, _, index in new:
+            xyz, pixel = fakes.object_points(index)
+            if capture == "Jar001":  # the view of Jar with most points: a second grid below the first
+                xyz = np.vstack([xyz, xyz + [0, 0.05, 0]]).astype(np.float32)
+                pixel = np.vstack([pixel, pixel + [9, 0]]).astype(np.int32)
+            codes = fakes.point_codes(pixel)
+            codes["fpfh_r5cm"] = np.where(codes["fpfh_r5cm"] == 0, 5, 0).astype(np.int16)
+            np.savez(out.dir / "codes" / f"{capture}.npz", pixel=pixel, xyz=xyz, **codes)
+
+    features = artifacts.produce({**cfg, "purpose": "predict"}, "features", config={"new": 1}, inputs={"segment": segment},
+                                 build=build_features)
+
+    def build_predict(out):
+        pd.DataFrame({"capture": [c for c, _, _ in new], "affordance": "rolling", "vote_share": 0.5}).to_csv(
+            out.dir / "predictions.csv", index=False)
+
+    return artifacts.produce(cfg, "predict", config={"new": 1}, inputs={"train": pipeline["train"], "features": features},
+                             build=build_predict)
+
+
+def test_a_predict_artifact_gets_maps_of_its_new_captures_with_its_models_transforms(pipeline, tmp_path):
+    predicted = _predict_artifact(pipeline, tmp_path)
+    art = project.run(fakes.compose("project", pipeline["outputs"], [f"inputs.predict={predicted.key}"]))
+    inputs = art.manifest["inputs"]
+    assert inputs["predict"]["key"] == predicted.key and inputs["train"]["key"] == pipeline["train"].key
+    assert inputs["features"]["key"] == predicted.manifest["inputs"]["features"]["key"] != pipeline["features"].key
+    rendered = pd.read_csv(art.file("rendered.csv"))
+    # Every trained affordance on every new object, each object by its view with most points.
+    assert set(rendered["affordance"]) == set(fakes.TRAINED)
+    for affordance in fakes.TRAINED:
+        assert rendered.loc[rendered["affordance"] == affordance, "capture"].tolist() == ["Jar001", "Top000"]
+        assert art.file(f"maps/{affordance}/Jar001.png").stat().st_size > 100
+    # The model's weights, the new captures' codes: rolling's codeword 0 now lies on the lower half.
+    with np.load(art.file("importance/rolling/Top000.npz")) as data:
+        importance = data["importance"]
+    with np.load(Path(inputs["features"]["path"]) / "codes" / "Top000.npz") as data:
+        lower = data["pixel"][:, 0] >= np.median(data["pixel"][:, 0])
+    assert importance[lower].mean() > importance[~lower].mean() + 0.3
+    # The point weights are the train artifact's: the same as project on the train artifact gives.
+    on_train = project.run(fakes.compose("project", pipeline["outputs"], ["project.objects_per_affordance=1"]))
+    assert art.file("point_weights.csv").read_bytes() == on_train.file("point_weights.csv").read_bytes()
+    assert "not measured on a predict artifact" in art.manifest["notes"]["lift"] and not (art.path / "lift.csv").exists()
+    assert art.key != on_train.key
+
+
+def test_a_predict_artifact_and_another_train_artifact_are_refused(pipeline, tmp_path):
+    from affordlearn.errors import AffordlearnError
+
+    predicted = _predict_artifact(pipeline, tmp_path)
+    with pytest.raises(AffordlearnError, match="mixed inputs"):
+        project.run(fakes.compose("project", pipeline["outputs"], [f"inputs.predict={predicted.key}", "inputs.train=0123abcd"]))
+    with pytest.raises(AffordlearnError, match="no complete predict artifact with key nope"):
+        project.run(fakes.compose("project", pipeline["outputs"], ["inputs.predict=nope"]))
