@@ -19,7 +19,6 @@ from typing import Any, Callable, Mapping
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
 from affordlearn.errors import AffordlearnError
-from affordlearn.features.crop import CROP_BACKGROUNDS, CROP_SHAPES
 
 
 class ConfigError(AffordlearnError):
@@ -141,8 +140,6 @@ RULES: dict[str, Callable[[Any], None]] = {
     "evaluate.svm_loss": one_of("squared_hinge", "hinge"),
     "evaluate.ablation_dims": list_of(integer(1), "integers >= 1"),
     "threshold": number(0.0, 1.0),
-    "features.crop_background": one_of(*CROP_BACKGROUNDS),
-    "features.crop_shape": one_of(*CROP_SHAPES),
     "synth.plan.min_per_type": integer(1),
     "domain_shift_folds": integer(2),
     "domain_shift_layouts": integer(1),

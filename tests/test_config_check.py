@@ -103,12 +103,6 @@ def test_lmca_keys_are_checked_by_the_estimators_constraints():
     check_config({"n_jobs": -1, "split": {"train_fraction": 0.7, "group_by": None}, "threshold": 0.5})
     with pytest.raises(ConfigError, match=r"^threshold=2: must be a number in the closed interval \[0, 1\]$"):
         check_config({"threshold": 2})
-    check_config({"features": {"crop_background": "neutral"}})
-    with pytest.raises(ConfigError, match=r"^features.crop_background=black: must be one of"):
-        check_config({"features": {"crop_background": "black"}})
-    check_config({"features": {"crop_shape": "box"}})
-    with pytest.raises(ConfigError, match=r"^features.crop_shape=round: must be one of"):
-        check_config({"features": {"crop_shape": "round"}})
 
 
 def test_missing_index_file_is_one_line(capsys, tmp_path, tiny_dataset):

@@ -22,6 +22,7 @@ from typing import Mapping, Sequence
 import cv2
 import numpy as np
 
+from affordlearn.errors import AffordlearnError
 from affordlearn.features.codebook import assign_words, bow_histogram, fit_codebook
 from affordlearn.features.crop import object_crop
 from affordlearn.features.fpfh import fpfh_on_grid
@@ -32,6 +33,12 @@ from affordlearn.features.material import MATERIAL_GROUP_CLASSES
 from affordlearn.geometry.primitives import primitive_scores
 from affordlearn.geometry.shape import convex_hull_volume, principal_elongation, table_aligned_box
 from affordlearn.geometry.voxel import estimate_normals, voxel_downsample
+
+
+#: Settings measured and retired (docs/EXPERIMENTS.md) with the value today's code computes. A
+#: config that still holds another value (an artifact made before they went, whose settings
+#: predict and transfer copy) would be featurised differently without a word: it is refused.
+RETIRED = {"crop_background": "keep", "crop_shape": "box"}
 
 
 @dataclass(frozen=True)
@@ -46,8 +53,6 @@ class FeatureParams:
     hog_words: int = 40
     hog_patch_px: int = 96
     crop_pad: float = 0.1
-    crop_background: str = "keep"
-    crop_shape: str = "box"
     primitive_voxel_m: float = 0.004
     primitive_tolerance_m: float = 0.005
     primitive_max_angle_deg: float = 30.0
@@ -59,6 +64,10 @@ class FeatureParams:
     @classmethod
     def from_config(cls, cfg: Mapping) -> "FeatureParams":
         """Build from the ``features`` config group (see ``conf/features/default.yaml``)."""
+        for key, kept in RETIRED.items():
+            if key in cfg and str(cfg[key]) != kept:
+                raise AffordlearnError(f"features.{key}={cfg[key]}: retired (measured and not kept, docs/EXPERIMENTS.md; "
+                                       f"the code is at git tag experiments-2026-12); today's features use {kept}")
         fpfh, prim, hog = cfg["fpfh"], cfg["primitives"], cfg["hog"]
         return cls(
             fpfh_names=tuple(str(n) for n in fpfh["names"]),
@@ -69,8 +78,6 @@ class FeatureParams:
             hog_words=int(hog["words"]),
             hog_patch_px=int(hog["patch_px"]),
             crop_pad=float(cfg["crop_pad"]),
-            crop_background=str(cfg["crop_background"]),
-            crop_shape=str(cfg["crop_shape"]),
             primitive_voxel_m=float(prim["voxel_m"]),
             primitive_tolerance_m=float(prim["tolerance_m"]),
             primitive_max_angle_deg=float(prim["max_angle_deg"]),
@@ -224,8 +231,7 @@ def describe_capture(
     t = time.perf_counter()
     hog = hog_cell_descriptors(rgb, mask, patch_size=params.hog_patch_px, pad=params.crop_pad)
     seconds["hog"] = time.perf_counter() - t
-    crop = object_crop(rgb, mask, pad=params.crop_pad, background=params.crop_background,
-                       shape=params.crop_shape)
+    crop = object_crop(rgb, mask, pad=params.crop_pad)
     return CaptureDescription(len(xyz), geometric, histograms, point_codes, stats, fpfh, hog, crop, seconds)
 
 

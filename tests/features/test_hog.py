@@ -95,54 +95,7 @@ def test_object_crop_is_the_padded_clipped_bounding_box():
     np.testing.assert_array_equal(object_crop(rgb, mask, pad=0.1), rgb[16:64, 20:140])
     corner = mask_at((0, 10), (150, 160))
     assert padded_bbox(corner, 0.5) == (0, 15, 145, 160)
-    r0, r1, c0, c1 = padded_bbox(mask, 0.0, square=True)
-    assert (r0, r1, c0, c1) == (0, 90, 30, 130)  # grown to 100 rows about row 40, clipped at 0
     with pytest.raises(ValueError):
         object_crop(rgb, np.zeros((120, 160), dtype=bool))
     with pytest.raises(ValueError):
         object_crop(rgb, np.ones((10, 10), dtype=bool))
-
-
-def test_neutral_background_paints_the_crop_beyond_the_mask_margin():
-    from affordlearn.features.crop import BACKGROUND_MARGIN_PX, NEUTRAL_RGB
-
-    rgb = np.full((120, 160, 3), 200, dtype=np.uint8)
-    mask = mask_at((40, 80), (50, 110))
-    kept = object_crop(rgb, mask, pad=0.25)
-    crop = object_crop(rgb, mask, pad=0.25, background="neutral")
-    assert crop.shape == kept.shape == (60, 90, 3)  # the same box: 10 rows and 15 columns of margin
-    np.testing.assert_array_equal(kept, 200)
-    inside = mask_at((10 - BACKGROUND_MARGIN_PX, 50 + BACKGROUND_MARGIN_PX),
-                     (15 - BACKGROUND_MARGIN_PX, 75 + BACKGROUND_MARGIN_PX), shape=(60, 90))
-    np.testing.assert_array_equal(crop[inside], 200)  # the object and 2 px round it
-    np.testing.assert_array_equal(crop[~inside], np.broadcast_to(NEUTRAL_RGB, (int((~inside).sum()), 3)))
-    # normalised as ImageNet's input, the neutral colour is (nearly) the zero input
-    from affordlearn.features.cnn import IMAGENET_MEAN
-    np.testing.assert_allclose(np.array(NEUTRAL_RGB) / 255.0, IMAGENET_MEAN, atol=0.002)
-    assert rgb[0, 0, 0] == 200  # the image itself is untouched
-    with pytest.raises(ValueError, match="background must be one of keep, neutral"):
-        object_crop(rgb, mask, background="black")
-
-
-def test_square_crop_keeps_the_objects_aspect_ratio_for_the_cnn():
-    from affordlearn.features.cnn import INPUT_SIZE, imagenet_blob
-
-    # a 20 x 100 px bar (a knife seen from above) in the middle of a 240 x 320 image
-    rgb = np.zeros((240, 320, 3), dtype=np.uint8)
-    mask = mask_at((110, 130), (110, 210), shape=(240, 320))
-    rgb[mask] = 255
-    box = object_crop(rgb, mask, pad=0.1, shape="box")
-    square = object_crop(rgb, mask, pad=0.1, shape="square")
-    assert box.shape == (24, 120, 3)  # 10 % of 20 rows and of 100 columns on each side
-    assert square.shape == (120, 120, 3)  # grown to 100 x 100 about the box centre, then padded
-    np.testing.assert_array_equal(square, rgb[60:180, 100:220])
-    # resized to the CNN's input, the bar stays a bar in the square crop and fills the stretched one
-    bright = [(imagenet_blob([crop])[0, 0] > 0).mean() for crop in (box, square)]
-    assert bright[0] > 0.6
-    assert abs(bright[1] - 20 * 100 / 120 ** 2) < 0.02
-    assert INPUT_SIZE == 224
-    # near the image's edge the square is clipped, as the box is
-    corner = mask_at((0, 10), (280, 320), shape=(240, 320))
-    assert object_crop(rgb, corner, pad=0.0, shape="square").shape == (25, 40, 3)
-    with pytest.raises(ValueError, match="shape must be one of square, box"):
-        object_crop(rgb, mask, shape="round")

@@ -150,26 +150,32 @@ def test_material_group_is_the_papers_six_columns_whatever_the_model_knows(captu
     assert group_table(FeatureParams(), len(MATERIAL_GROUP_CLASSES))[-1].stop == 234
 
 
-def test_crop_shape_squares_only_the_crop_the_cnn_and_material_classifier_see(captures):
+def test_the_crop_the_cnn_and_material_classifier_see_is_the_padded_mask_box(captures):
     from pathlib import Path
 
     import yaml
 
     from affordlearn.features.crop import object_crop
 
-    seg, rgb = captures[1]  # the box: its image box is not square
-    box = describe_capture(seg.xyz, seg.pixel, seg.plane, rgb, seg.mask, SMALL, seed=0)
-    square = describe_capture(seg.xyz, seg.pixel, seg.plane, rgb, seg.mask,
-                              FeatureParams(fpfh_words=(6, 6, 6), hog_words=6, crop_shape="square"), seed=0)
-    np.testing.assert_array_equal(box.crop, object_crop(rgb, seg.mask, pad=0.1))
-    np.testing.assert_array_equal(square.crop, object_crop(rgb, seg.mask, pad=0.1, shape="square"))
-    assert box.crop.shape[0] != box.crop.shape[1]
-    assert abs(square.crop.shape[0] - square.crop.shape[1]) <= 1  # the box rounds outwards to whole pixels
-    # everything else about the capture is the same
-    for name in box.geometric:
-        np.testing.assert_array_equal(box.geometric[name], square.geometric[name])
-    np.testing.assert_array_equal(box.hog, square.hog)
-    # the config's default is the dataclass's, and from_config reads the key
+    seg, rgb = captures[1]  # the box: its image box is not square, and the crop keeps that
+    described = describe_capture(seg.xyz, seg.pixel, seg.plane, rgb, seg.mask, SMALL, seed=0)
+    np.testing.assert_array_equal(described.crop, object_crop(rgb, seg.mask, pad=0.1))
+    assert described.crop.shape[0] != described.crop.shape[1]
     conf = yaml.safe_load((Path(__file__).parents[2] / "affordlearn/conf/features/default.yaml").read_text())
-    assert conf["crop_shape"] == FeatureParams().crop_shape == "box"
-    assert FeatureParams.from_config({**conf, "crop_shape": "square"}).crop_shape == "square"
+    assert conf["crop_pad"] == FeatureParams().crop_pad == 0.1  # the config's default is the dataclass's
+
+
+def test_a_config_holding_a_retired_settings_other_value_is_refused():
+    from pathlib import Path
+
+    import yaml
+
+    from affordlearn.errors import AffordlearnError
+
+    conf = yaml.safe_load((Path(__file__).parents[2] / "affordlearn/conf/features/default.yaml").read_text())
+    # what an artifact made before the retirement holds: its kept values are today's features
+    assert FeatureParams.from_config({**conf, "crop_background": "keep", "crop_shape": "box"}) == FeatureParams.from_config(conf)
+    with pytest.raises(AffordlearnError, match=r"^features.crop_shape=square: retired .* experiments-2026-12\); today's features use box$"):
+        FeatureParams.from_config({**conf, "crop_shape": "square"})
+    with pytest.raises(AffordlearnError, match=r"^features.crop_background=neutral: retired"):
+        FeatureParams.from_config({**conf, "crop_background": "neutral"})

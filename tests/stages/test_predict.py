@@ -176,13 +176,13 @@ def test_extract_config_gives_keys_added_since_an_artifact_was_made_their_defaul
     outputs, features, _ = trained
     cfg = fakes.compose("predict", outputs, [f"captures={tmp_path}"])
     settings = OmegaConf.to_container(extract_config(cfg, features).features)
-    assert settings["crop_shape"] == "box"
-    settings.pop("crop_shape")  # an artifact written before features.crop_shape existed ...
+    assert settings["min_points"] == 10
+    settings.pop("min_points")  # an artifact written before features.min_points existed ...
     settings["crop_pad"] = 0.2  # ... with a setting of its own, which must be kept
     made_earlier = types.SimpleNamespace(config={**features.config, "features": settings},
                                          manifest=features.manifest, key=features.key)
     ext = extract_config(cfg, made_earlier)
-    assert ext.features.crop_shape == "box" and ext.features.crop_pad == 0.2
+    assert ext.features.min_points == 10 and ext.features.crop_pad == 0.2
     assert ext.features.reuse_models_from == features.key
 
 

@@ -19,10 +19,6 @@ codebook:
 fit_sample: 500              # codebooks are fitted on a seeded sample of this many captures (null: all)
 batch: 64                    # captures scored together (material classifier, CNN); extract's shards are cut at multiples
 crop_pad: 0.1                # image crop margin (material classifier, CNN, HoG patch)
-crop_background: keep        # the crop of the CNN and the material classifier: keep what is round the object,
-                             # or neutral (painted ImageNet's mean colour beyond 2 px of the mask)
-crop_shape: box              # box: that crop is the mask's box, which the CNN's 224 x 224 input stretches (as in
-                             # R-CNN); square: the box grown to a square about its centre first (aspect kept)
 min_points: 10               # objects with fewer points are skipped
 material:
   folder: null               # material image folder (class = subfolder); null = the latest synth artifact's materials/
