@@ -19,7 +19,6 @@ from typing import Any, Callable, Mapping
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
 from affordlearn.errors import AffordlearnError
-from affordlearn.features.crop import CROP_BACKGROUNDS, CROP_SHAPES
 
 
 class ConfigError(AffordlearnError):
@@ -154,8 +153,6 @@ RULES: dict[str, Callable[[Any], None]] = {
     "evaluate.svm_loss": one_of("squared_hinge", "hinge"),
     "evaluate.ablation_dims": list_of(integer(1), "integers >= 1"),
     "threshold": number(0.0, 1.0),
-    "features.crop_background": one_of(*CROP_BACKGROUNDS),
-    "features.crop_shape": one_of(*CROP_SHAPES),
     "synth.plan.min_per_type": integer(1),
     "shards": integer(1),
     "shard": integer(0, also=(None,)),
