@@ -19,8 +19,7 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 from affordlearn import artifacts, files
 from affordlearn.errors import AffordlearnError
 from affordlearn.evaluation import methods as mt
-from affordlearn.evaluation import transfer as tr
-from affordlearn.evaluation.splits import plan_affordance
+from affordlearn.evaluation import shared_groups as sg
 from affordlearn.parallel import parallel_map
 from affordlearn.stages._common import CONF_DIR
 
@@ -107,7 +106,7 @@ def load_batch(cfg: DictConfig, train: artifacts.Artifact) -> tuple[Batch, artif
 def domain_shift(cfg: DictConfig, batch: Batch) -> pd.DataFrame:
     """How well each feature group alone tells the training captures from the new ones (no labels)."""
     shared = cfg.lmca_shared
-    return tr.domain_shift_frame(batch.X, batch.X_new, batch.objects, batch.new_objects,
+    return sg.domain_shift_frame(batch.X, batch.X_new, batch.objects, batch.new_objects,
                                  [(g.name, g.start, g.stop) for g in batch.groups], n_folds=int(shared.shift_folds),
                                  n_layouts=int(shared.shift_layouts), seed=int(cfg.seed))
 
@@ -130,25 +129,6 @@ def _jobs(models: dict[str, dict]) -> list[dict[str, Any]]:
              "seed": int(m["seeds"][s])}
             for a, m in models.items() for s, status in enumerate(m["status"].astype(str))
             if status == "ok" and np.all(np.isfinite(m["L"][s]))]
-
-
-def grouped_jobs(jobs: list[dict[str, Any]], groups: np.ndarray, group_by: str, split_cfg: dict[str, Any],
-                 seed: int, n_neighbors: int) -> tuple[list[dict[str, Any]], dict[str, str]]:
-    """Train's (affordance, split) jobs redrawn with every member of a group (a synthetic object's views)
-    on one side of each split and in one CV fold: the plan ``train split.group_by=<group_by>`` draws,
-    with train's seed, splits and folds otherwise. Returns the jobs of the splits that can train, and
-    per affordance without any the reason."""
-    grouped_cfg = {**split_cfg, "group_by": group_by}
-    redrawn, untrainable = [], {}
-    for affordance in dict.fromkeys(job["affordance"] for job in jobs):
-        y = next(job["y"] for job in jobs if job["affordance"] == affordance)
-        plan = plan_affordance(y, affordance, seed=seed, split_cfg=grouped_cfg, n_neighbors=n_neighbors, groups=groups)
-        ok = [s for s, status in enumerate(plan["status"]) if status == "ok"]
-        if not ok:
-            untrainable[affordance] = str(plan["status"][0])
-        redrawn += [{"affordance": affordance, "split": s, "y": y, "train": plan["train"][s], "fold": plan["fold"][s],
-                     "seed": int(plan["seeds"][s])} for s in ok]
-    return redrawn, untrainable
 
 
 def _baseline_job(item: dict[str, Any], method: str, X: np.ndarray, params: dict[str, Any]) -> dict[str, np.ndarray]:
@@ -201,8 +181,8 @@ def fitted_states(cfg: DictConfig, out: artifacts.Staging, method: str, batch: B
     shared = cfg.lmca_shared
     lmca = dict(train.config["lmca"])
     max_auc = float(shared.max_shift_auc)
-    names = tr.shared_groups(shift, max_auc)
-    keep = tr.group_columns(batch.groups, names, batch.X.shape[1])
+    names = sg.shared_groups(shift, max_auc)
+    keep = sg.group_columns(batch.groups, names, batch.X.shape[1])
     if keep.sum() < int(lmca["n_components"]):
         out.note("lmca_shared", f"not run: the groups with synthetic-vs-new AUC <= {max_auc:g} ({', '.join(names) or 'none'}) "
                  f"hold fewer than n_components={int(lmca['n_components'])} columns")
@@ -215,7 +195,7 @@ def fitted_states(cfg: DictConfig, out: artifacts.Staging, method: str, batch: B
     group_by = shared.group_by
     if group_by is not None:
         split_groups = files.group_column(batch.labels, str(group_by), batch.labels_path, "lmca_shared.group_by")
-        jobs, untrainable = grouped_jobs(jobs, split_groups, str(group_by), dict(train.config["split"]),
+        jobs, untrainable = sg.grouped_jobs(jobs, split_groups, str(group_by), dict(train.config["split"]),
                                          int(train.config["seed"]), int(lmca["n_neighbors"]))
         for affordance, reason in untrainable.items():
             out.note(f"lmca_shared_{affordance}", f"no score: with lmca_shared.group_by={group_by}, {reason}")

@@ -6,6 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from affordlearn.evaluation import shared_groups as sg
 from affordlearn.evaluation import significance, transfer as tr
 from affordlearn.evaluation.metrics import roc_auc
 from affordlearn.evaluation.tables import LMCA_BETTER, render_latex, render_markdown
@@ -175,7 +176,7 @@ def test_scored_affordances_need_both_classes_of_object():
 def test_grouped_folds_keep_objects_whole():
     domain = np.r_[np.zeros(12, int), np.ones(6, int)]
     groups = np.r_[np.repeat(list("abcdef"), 2), np.repeat(list("xyz"), 2)]
-    fold = tr.grouped_folds(domain, groups, 3)
+    fold = sg.grouped_folds(domain, groups, 3)
     for g in np.unique(groups):
         assert np.unique(fold[groups == g]).size == 1
     for f in range(3):
@@ -188,11 +189,11 @@ def test_domain_shift_finds_the_shifted_group():
     X_a, X_b = rng.normal(size=(n, 4)), rng.normal(size=(n, 4))
     X_b[:, 2:] += 3.0  # only the second group differs between the domains
     groups_a, groups_b = np.repeat(np.arange(20), 3), np.repeat(np.arange(20), 3) + 100
-    shift = tr.domain_shift_frame(X_a, X_b, groups_a, groups_b, [("same", 0, 2), ("moved", 2, 4)], n_folds=5)
+    shift = sg.domain_shift_frame(X_a, X_b, groups_a, groups_b, [("same", 0, 2), ("moved", 2, 4)], n_folds=5)
     auc = shift.set_index("group")["auc"]
     assert auc["moved"] > 0.95 and abs(auc["same"] - 0.5) < 0.15 and auc["all"] > 0.9
     assert list(shift["columns"]) == [2, 2, 4]
-    again = tr.domain_shift_frame(X_a, X_b, groups_a, groups_b, [("same", 0, 2), ("moved", 2, 4)], n_folds=5)
+    again = sg.domain_shift_frame(X_a, X_b, groups_a, groups_b, [("same", 0, 2), ("moved", 2, 4)], n_folds=5)
     pd.testing.assert_frame_equal(shift, again)
 
 
@@ -202,59 +203,59 @@ def test_domain_shift_over_fold_layouts_reports_mean_and_highest():
     X_b[:, 2:] += 0.6  # a small shift: each layout's AUC differs
     groups_a, groups_b = np.repeat(np.arange(20), 3), np.repeat(np.arange(10), 6) + 100
     spec = [("same", 0, 2), ("moved", 2, 4)]
-    one = tr.domain_shift_frame(X_a, X_b, groups_a, groups_b, spec, n_folds=5)
+    one = sg.domain_shift_frame(X_a, X_b, groups_a, groups_b, spec, n_folds=5)
     np.testing.assert_array_equal(one["auc"], one["auc_max"])  # one layout: its AUC is both
-    many = tr.domain_shift_frame(X_a, X_b, groups_a, groups_b, spec, n_folds=5, n_layouts=6, seed=11)
+    many = sg.domain_shift_frame(X_a, X_b, groups_a, groups_b, spec, n_folds=5, n_layouts=6, seed=11)
     assert (many["auc_max"] >= many["auc"]).all() and (many["auc_max"] > many["auc"]).any()
     # every layout's AUC by hand: layout 0 is grouped_folds', then seeds 12..16
     X = np.vstack([X_a, X_b])
     domain = np.r_[np.zeros(60, bool), np.ones(60, bool)]
     groups = np.r_[groups_a.astype(str), groups_b.astype(str)]
-    folds = [tr.grouped_folds(domain, groups, 5)] + [tr.shuffled_grouped_folds(domain, groups, 5, 11 + k)
+    folds = [sg.grouped_folds(domain, groups, 5)] + [sg.shuffled_grouped_folds(domain, groups, 5, 11 + k)
                                                       for k in range(1, 6)]
-    moved = [tr.domain_shift_auc(X[:, 2:4], domain, f) for f in folds]
+    moved = [sg.domain_shift_auc(X[:, 2:4], domain, f) for f in folds]
     row = many.set_index("group").loc["moved"]
     assert row["auc"] == pytest.approx(np.mean(moved)) and row["auc_max"] == pytest.approx(max(moved))
     assert one.set_index("group").loc["moved", "auc"] == pytest.approx(moved[0])
-    pd.testing.assert_frame_equal(many, tr.domain_shift_frame(X_a, X_b, groups_a, groups_b, spec, n_folds=5,
+    pd.testing.assert_frame_equal(many, sg.domain_shift_frame(X_a, X_b, groups_a, groups_b, spec, n_folds=5,
                                                               n_layouts=6, seed=11))
     with pytest.raises(ValueError, match="at least one fold layout"):
-        tr.domain_shift_frame(X_a, X_b, groups_a, groups_b, spec, n_layouts=0)
+        sg.domain_shift_frame(X_a, X_b, groups_a, groups_b, spec, n_layouts=0)
 
 
 def test_shuffled_grouped_folds_keep_objects_whole_and_both_domains_in_every_fold():
     domain = np.r_[np.zeros(40, bool), np.ones(20, bool)]
     groups = np.r_[np.repeat(np.arange(20), 2), np.repeat(np.arange(10), 2) + 100].astype(str)
-    a = tr.shuffled_grouped_folds(domain, groups, 5, seed=1)
+    a = sg.shuffled_grouped_folds(domain, groups, 5, seed=1)
     for g in np.unique(groups):
         assert np.unique(a[groups == g]).size == 1
     for f in range(5):
         assert {True, False} <= set(domain[a == f])
         assert (domain[a == f]).sum() == 4 and (~domain[a == f]).sum() == 8  # 2 real and 4 synthetic objects
-    np.testing.assert_array_equal(a, tr.shuffled_grouped_folds(domain, groups, 5, seed=1))
-    assert not np.array_equal(a, tr.shuffled_grouped_folds(domain, groups, 5, seed=2))
+    np.testing.assert_array_equal(a, sg.shuffled_grouped_folds(domain, groups, 5, seed=1))
+    assert not np.array_equal(a, sg.shuffled_grouped_folds(domain, groups, 5, seed=2))
 
 
 def test_shared_groups_keep_the_groups_the_domains_share():
     shift = pd.DataFrame({"group": ["volume", "hog", "brightness", "all"], "columns": [1, 40, 11, 52],
                           "auc": [0.62, 0.95, 0.8, 0.99]})
-    assert tr.shared_groups(shift, 0.8) == ["volume", "brightness"]  # at most the bound; "all" never counts
-    assert tr.shared_groups(shift, 0.6) == []
-    assert tr.shared_groups(shift, 1.0) == ["volume", "hog", "brightness"]
+    assert sg.shared_groups(shift, 0.8) == ["volume", "brightness"]  # at most the bound; "all" never counts
+    assert sg.shared_groups(shift, 0.6) == []
+    assert sg.shared_groups(shift, 1.0) == ["volume", "hog", "brightness"]
     # with several fold layouts a group is shared only if every layout's AUC is in bound
     shift["auc_max"] = [0.66, 0.97, 0.83, 0.99]
-    assert tr.shared_groups(shift, 0.8) == ["volume"]
-    assert tr.shared_groups(shift, 0.85) == ["volume", "brightness"]
+    assert sg.shared_groups(shift, 0.8) == ["volume"]
+    assert sg.shared_groups(shift, 0.85) == ["volume", "brightness"]
 
 
 def test_group_columns_mark_exactly_the_named_groups():
     from affordlearn.files import FeatureGroup
 
     groups = [FeatureGroup("volume", 0, 1, False), FeatureGroup("hog", 1, 5, False), FeatureGroup("fpfh", 5, 8, True)]
-    np.testing.assert_array_equal(tr.group_columns(groups, ["volume", "fpfh"], 8),
+    np.testing.assert_array_equal(sg.group_columns(groups, ["volume", "fpfh"], 8),
                                   [True, False, False, False, False, True, True, True])
-    assert not tr.group_columns(groups, [], 8).any()
-    assert not tr.group_columns(groups, ["colour"], 8).any()  # a name no group has marks nothing
-    assert tr.group_columns(groups, ["hog", "volume", "fpfh"], 8).all()
+    assert not sg.group_columns(groups, [], 8).any()
+    assert not sg.group_columns(groups, ["colour"], 8).any()  # a name no group has marks nothing
+    assert sg.group_columns(groups, ["hog", "volume", "fpfh"], 8).all()
 
 

@@ -15,7 +15,7 @@ from affordlearn.config_check import ConfigError, check_config  # noqa: E402
 from affordlearn.errors import AffordlearnError  # noqa: E402
 from affordlearn.evaluation.splits import plan_affordance  # noqa: E402
 from affordlearn.stages import transfer  # noqa: E402
-from affordlearn.stages._new_captures import grouped_jobs  # noqa: E402
+from affordlearn.evaluation.shared_groups import grouped_jobs  # noqa: E402
 
 
 @pytest.fixture(scope="module")
