@@ -109,11 +109,13 @@ def text_or_null(value):
         raise ValueError("must be a name or null")
 
 
-def method_id(value):
-    """One of evaluation/methods.py's method ids (imported here only: it loads scikit-learn)."""
+def method_id(value, many: bool = False):
+    """One of evaluation/methods.py's method ids, or a list of them (imported here only: it loads
+    scikit-learn)."""
     from affordlearn.evaluation.methods import METHODS
 
-    one_of(*METHODS)(value)
+    check = one_of(*METHODS)
+    (list_of(check, f"method ids ({', '.join(METHODS)})") if many else check)(value)
 
 
 def list_of(item: Callable[[Any], None], what: str, min_length: int = 1) -> Callable[[Any], None]:
@@ -145,14 +147,13 @@ RULES: dict[str, Callable[[Any], None]] = {
     "lmca_shared.cnn_components": integer(0),
     "lmca_shared.shift_folds": integer(2),
     "lmca_shared.shift_layouts": integer(1),
-    "method": lambda value: method_id(value),
-    "methods": lambda value: list_of(method_id, "method ids")(value),
+    "method": method_id,
+    "methods": lambda value: method_id(value, many=True),
     "evaluate.knn_neighbors": integer(1),
     "evaluate.pca_max_components": integer(0),
     "evaluate.svm_c": number(0.0, open_low=True),
     "evaluate.svm_loss": one_of("squared_hinge", "hinge"),
     "evaluate.ablation_dims": list_of(integer(1), "integers >= 1"),
-    "threshold": number(0.0, 1.0),
     "synth.plan.min_per_type": integer(1),
     "shards": integer(1),
     "shard": integer(0, also=(None,)),

@@ -65,9 +65,11 @@ def test_bad_train_config_is_one_line_exit_2_before_any_work(capsys, tmp_path, o
 
 
 @pytest.mark.parametrize("override, expected", [
-    ("domain_shift_layouts=0", "domain_shift_layouts=0: must be an integer >= 1"),
-    ("domain_shift_layouts=many", "domain_shift_layouts=many: must be an integer >= 1"),
-    ("domain_shift_folds=1", "domain_shift_folds=1: must be an integer >= 2"),
+    ("lmca_shared.shift_layouts=0", "lmca_shared.shift_layouts=0: must be an integer >= 1"),
+    ("lmca_shared.shift_layouts=many", "lmca_shared.shift_layouts=many: must be an integer >= 1"),
+    ("lmca_shared.shift_folds=1", "lmca_shared.shift_folds=1: must be an integer >= 2"),
+    ("lmca_shared.max_shift_auc=0.3", "lmca_shared.max_shift_auc=0.3: must be a number in the closed interval [0.5, 1]"),
+    ("methods=[lmca,lda]", "methods=[lmca,lda]: must be a list of method ids (lmca, knn, svm, cnn_svm, lmca_shared)"),
 ])
 def test_bad_domain_shift_setting_is_one_line_before_any_work(capsys, tmp_path, override, expected):
     code, err = run_cli(capsys, "transfer", f"outputs_root={tmp_path}", f"captures={tmp_path}", override)
@@ -100,9 +102,9 @@ def test_lmca_keys_are_checked_by_the_estimators_constraints():
         check_lmca({"max_iter": "abc"})
     with pytest.raises(ConfigError, match=r"^lmca\.lams=\[1,inf\]: "):
         check_lmca({"lams": [1, float("inf")]})
-    check_config({"n_jobs": -1, "split": {"train_fraction": 0.7, "group_by": None}, "threshold": 0.5})
-    with pytest.raises(ConfigError, match=r"^threshold=2: must be a number in the closed interval \[0, 1\]$"):
-        check_config({"threshold": 2})
+    check_config({"n_jobs": -1, "split": {"train_fraction": 0.7, "group_by": None}, "method": "lmca_shared"})
+    with pytest.raises(ConfigError, match=r"^method=lda: must be one of lmca, knn, svm, cnn_svm, lmca_shared$"):
+        check_config({"method": "lda"})
 
 
 def test_missing_index_file_is_one_line(capsys, tmp_path, tiny_dataset):

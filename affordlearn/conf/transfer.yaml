@@ -7,6 +7,7 @@ defaults:
   - evaluate: default
   - lmca_shared: default
   - _self_
+  - experiment: null   # experiment=<name>: a variant measured and worth a try (conf/experiment/)
   - override hydra/job_logging: none
   - override hydra/hydra_logging: none
 

@@ -27,6 +27,9 @@ import pandas as pd
 from omegaconf import DictConfig, OmegaConf
 
 from affordlearn import artifacts, files
+from affordlearn.analysis.per_object import per_object_scores
+from affordlearn.analysis.prediction_figures import batch_contact_sheet, capture_picture
+from affordlearn.capture.io import read_rgb, write_png
 from affordlearn.errors import AffordlearnError
 from affordlearn.evaluation import methods as mt
 from affordlearn.stages._common import hydra_stage
@@ -57,13 +60,9 @@ def resolve_model(cfg: DictConfig) -> artifacts.Artifact:
     return artifacts.load(outputs_root, "train", str(model))
 
 
-def write_pictures(out: artifacts.Staging, new: artifacts.Artifact, captures: np.ndarray,
+def write_pictures(out: artifacts.Staging, outputs_root, new: artifacts.Artifact, captures: np.ndarray,
                    scores: dict[str, np.ndarray], threshold: float) -> None:
     """``pictures/<capture>.png`` and ``contact_sheet.png``: what a person looks at."""
-    from affordlearn.analysis.prediction_figures import batch_contact_sheet, capture_picture
-    from affordlearn.capture.io import read_rgb, write_png
-
-    outputs_root = Path(new.path).parents[1]
     try:
         segment = artifacts.upstream(outputs_root, new, "segment")
         ingest = artifacts.upstream(outputs_root, new, "ingest")
@@ -129,17 +128,9 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
             {"method": method, "name": mt.METHODS[method].name, "threshold": threshold, "captures": per_capture},
             indent=2))
         object_of = dict(zip(batch.new_captures, batch.new_objects))
-        try:
-            from affordlearn.analysis.per_object import per_object_scores
-        except ImportError:  # pragma: no cover - until the per-object table lands (issue 32b)
-            out.note("per_object", "not written: affordlearn.analysis.per_object is not installed")
-        else:
-            per_object_scores(long.assign(object=long["capture"].map(object_of)), {method: threshold}).to_csv(
-                out.dir / "per_object.csv", index=False, float_format="%.6g")
-        try:
-            write_pictures(out, new, batch.new_captures, scores, threshold)
-        except ImportError:  # pragma: no cover - until the pictures land (issue 32b)
-            out.note("pictures", "not written: affordlearn.analysis.prediction_figures is not installed")
+        per_object_scores(long.assign(object=long["capture"].map(object_of)), {method: threshold}).to_csv(
+            out.dir / "per_object.csv", index=False, float_format="%.6g")
+        write_pictures(out, cfg.get("outputs_root", "outputs"), new, batch.new_captures, scores, threshold)
         out.count(captures=int(n), affordances=len(scores))
         out.note("method", f"{mt.METHODS[method].name} ({method}): mean over its split models of each capture's "
                  f"score; predicted when >= {threshold:g}")

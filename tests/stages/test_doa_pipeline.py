@@ -90,3 +90,20 @@ def test_doa_rgbd_end_to_end_with_object_splits(tmp_path):
                 train_objects = {object_of[c] for c in captures[row]}
                 test_objects = {object_of[c] for c in captures[~row]}
                 assert not train_objects & test_objects
+
+    # predict on those captures (the model's features reused): a picture per capture, the contact
+    # sheet and the per-object table; evaluate's fitted kNN scores them without a refit
+    from affordlearn.evaluation.methods import METHODS
+    from affordlearn.stages import predict
+
+    made = predict.run(fakes.compose("predict", outputs, [
+        f"captures={DOA}", f"ingest.index_file={index}", "method=knn", "n_jobs=2"]))
+    assert made.manifest["notes"]["fitted_knn"] == f"evaluate {art.key}"
+    long = pd.read_csv(made.path / "predictions.csv")
+    captures = sorted(set(long["capture"]))
+    assert len(captures) == 10 * VIEWS_PER_OBJECT
+    assert sorted(p.stem for p in (made.path / "pictures").glob("*.png")) == captures
+    assert (made.path / "contact_sheet.png").stat().st_size > 0
+    per_object = pd.read_csv(made.path / "per_object.csv")
+    assert set(per_object["n_views"]) == {VIEWS_PER_OBJECT} and per_object["object"].nunique() == 10
+    assert ((per_object["score"] >= METHODS["knn"].threshold) == per_object["predicted"]).all()

@@ -72,9 +72,8 @@ def test_baselines_use_exactly_the_trained_splits(evaluated):
 
 
 def test_fitted_baselines_score_as_the_split_s_own_predictions(evaluated):
-    """Each written state scores the split's test captures as Table 1's prediction called them
-    (kNN: the balanced share reaches 1/2 exactly where the plain 3-NN majority is positive only
-    when the classes balance, so kNN is checked on its plain share through the state's arrays)."""
+    """The SVMs' written states, scored on each split's test captures, find the planted signal
+    (their exact agreement with the grid's calls: tests/evaluation/test_methods.py)."""
     from affordlearn.evaluation.methods import score
 
     _, trained, art, _ = evaluated
@@ -89,7 +88,6 @@ def test_fitted_baselines_score_as_the_split_s_own_predictions(evaluated):
             test = ~train_masks[split]
             called = score(method, state, rows[test], rows[test]) >= 0.0
             y = predictions.query("affordance == 'stirring' and split == @split")["y_true"].to_numpy().astype(bool)
-            # a working fit on the planted signal: at least as good as chance, and one bit per capture
             assert called.shape == y.shape and np.mean(called == y) > 0.8, (method, split)
 
 
