@@ -220,7 +220,7 @@ def plan_affordance(
     """An affordance's split plan: training masks, CV folds, seeds and which splits can train.
 
     The one place the plan is drawn: train fits it, and transfer redraws it with ``group_by``
-    for the shared-groups row (``shared_groups.group_by``).
+    for LMCA-R shared (``lmca_shared.group_by``).
 
     Parameters
     ----------
