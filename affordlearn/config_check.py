@@ -20,7 +20,6 @@ from typing import Any, Callable, Mapping
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
 from affordlearn.errors import AffordlearnError
-from affordlearn.features.crop import CROP_BACKGROUNDS, CROP_SHAPES
 
 
 class ConfigError(AffordlearnError):
@@ -134,6 +133,15 @@ def text_or_null(value):
         raise ValueError("must be a name or null")
 
 
+def method_id(value, many: bool = False):
+    """One of evaluation/methods.py's method ids, or a list of them (imported here only: it loads
+    scikit-learn)."""
+    from affordlearn.evaluation.methods import METHODS
+
+    check = one_of(*METHODS)
+    (list_of(check, f"method ids ({', '.join(METHODS)})") if many else check)(value)
+
+
 def list_of(item: Callable[[Any], None], what: str, min_length: int = 1) -> Callable[[Any], None]:
     allowed = f"must be a list of {'at least ' + str(min_length) + ' ' if min_length > 1 else ''}{what}"
 
@@ -158,28 +166,26 @@ RULES: dict[str, Callable[[Any], None]] = {
     "split.train_fraction": number(0.0, 1.0, open_low=True, open_high=True),
     "split.cv_folds": integer(2),
     "split.group_by": text_or_null,
-    "shared_groups.group_by": text_or_null,
-    "shared_groups.max_shift_auc": or_null(number(0.5, 1.0), "off"),
+    "lmca_shared.group_by": text_or_null,
+    "lmca_shared.max_shift_auc": number(0.5, 1.0),
+    "lmca_shared.cnn_components": integer(0),
+    "lmca_shared.shift_folds": integer(2),
+    "lmca_shared.shift_layouts": integer(1),
+    "method": method_id,
+    "methods": lambda value: method_id(value, many=True),
     "features.fit_sample": or_null(integer(1), "every capture"),
     "evaluate.knn_neighbors": integer(1),
     "evaluate.pca_max_components": integer(0),
     "evaluate.svm_c": number(0.0, open_low=True),
     "evaluate.svm_loss": one_of("squared_hinge", "hinge"),
     "evaluate.ablation_dims": list_of(integer(1), "integers >= 1"),
-    "threshold": number(0.0, 1.0),
     "ingest.layout": one_of("folder", "bop"),
     "ingest.labels": one_of("file", "category", "parts"),
     "segment.mask_source": one_of("auto", "plane", "dataset"),
     "segment.table_surface": one_of("quadratic", "plane"),
-    "lmca_score": one_of_named("affordlearn.evaluation.protocol", "LMCA_SCORES"),
-    "vote": one_of("plain", "balanced"),
     "associate.estimator": one_of_named("affordlearn.analysis.association", "SHRINKAGE_ESTIMATORS"),
     "associate.divergence": one_of_named("affordlearn.analysis.association", "DIVERGENCES"),
-    "features.crop_background": one_of(*CROP_BACKGROUNDS),
-    "features.crop_shape": one_of(*CROP_SHAPES),
     "synth.plan.min_per_type": integer(1),
-    "domain_shift_folds": integer(2),
-    "domain_shift_layouts": integer(1),
     "shards": integer(1),
     "shard": integer(0, also=(None,)),
 }

@@ -70,9 +70,11 @@ def test_bad_train_config_is_one_line_exit_2_before_any_work(capsys, tmp_path, o
 
 
 @pytest.mark.parametrize("override, expected", [
-    ("domain_shift_layouts=0", "domain_shift_layouts=0: must be an integer >= 1"),
-    ("domain_shift_layouts=many", "domain_shift_layouts=many: must be an integer >= 1"),
-    ("domain_shift_folds=1", "domain_shift_folds=1: must be an integer >= 2"),
+    ("lmca_shared.shift_layouts=0", "lmca_shared.shift_layouts=0: must be an integer >= 1"),
+    ("lmca_shared.shift_layouts=many", "lmca_shared.shift_layouts=many: must be an integer >= 1"),
+    ("lmca_shared.shift_folds=1", "lmca_shared.shift_folds=1: must be an integer >= 2"),
+    ("lmca_shared.max_shift_auc=0.3", "lmca_shared.max_shift_auc=0.3: must be a number in the closed interval [0.5, 1]"),
+    ("methods=[lmca,lda]", "methods=[lmca,lda]: must be a list of method ids (lmca, knn, svm, cnn_svm, lmca_shared)"),
 ])
 def test_bad_domain_shift_setting_is_one_line_before_any_work(capsys, tmp_path, override, expected):
     code, err = run_cli(capsys, "transfer", f"outputs_root={tmp_path}", f"captures={tmp_path}", override)
@@ -90,9 +92,9 @@ def test_null_where_the_yaml_says_what_null_does():
     from affordlearn.config_check import preflight
 
     assert preflight("extract", ["features.fit_sample=null"]) is None  # every capture
-    assert preflight("transfer", ["captures=x", "shared_groups.max_shift_auc=null", "shared_groups.group_by=null"]) is None
-    assert preflight("transfer", ["captures=x", "shared_groups.max_shift_auc=0.3"]) == (
-        "shared_groups.max_shift_auc=0.3: must be a number in the closed interval [0.5, 1] or null (off)")
+    assert preflight("transfer", ["captures=x", "lmca_shared.group_by=null"]) is None  # train's own splits
+    assert preflight("transfer", ["captures=x", "lmca_shared.max_shift_auc=0.3"]) == (
+        "lmca_shared.max_shift_auc=0.3: must be a number in the closed interval [0.5, 1]")
     assert preflight("extract", ["features.fit_sample=0"]) == (
         "features.fit_sample=0: must be an integer >= 1 or null (every capture)")
     assert preflight("segment", ["segment.voxel_m=null"]) == "segment.voxel_m=null: must be a number (default 0.01)"
@@ -111,10 +113,10 @@ def test_a_group_meant_to_be_added_is_no_unknown_key():
     ("extract", "segment.table_surface=flat", "segment.table_surface=flat: must be one of quadratic, plane"),
     ("extract", "ingest.layout=ycb", "ingest.layout=ycb: must be one of folder, bop"),
     ("ingest", "ingest.labels=names", "ingest.labels=names: must be one of file, category, parts"),
-    ("predict", "lmca_score=sof", "lmca_score=sof: must be one of vote, soft"),
-    ("predict", "threshold=1.5", "threshold=1.5: must be a number in the closed interval [0, 1]"),
-    ("transfer", "lmca_score=sof", "lmca_score=sof: must be one of vote, soft"),
-    ("transfer", "vote=majority", "vote=majority: must be one of plain, balanced"),
+    ("predict", "method=lmca_sharde", "method=lmca_sharde: must be one of lmca, knn, svm, cnn_svm, lmca_shared"),
+    ("predict", "lmca_shared.cnn_components=-1", "lmca_shared.cnn_components=-1: must be an integer >= 0"),
+    ("transfer", "methods=[lmca,knnn]", "methods=[lmca,knnn]: must be a list of method ids (lmca, knn, svm, cnn_svm, lmca_shared)"),
+    ("transfer", "lmca_shared.max_shift_auc=0.3", "lmca_shared.max_shift_auc=0.3: must be a number in the closed interval [0.5, 1]"),
 ])
 def test_value_checks_run_before_any_extraction(capsys, tmp_path, tiny_dataset, stage, override, expected):
     code, err = run_cli(capsys, stage, f"outputs_root={tmp_path / 'outputs'}", f"captures={tiny_dataset}", override)
@@ -147,15 +149,9 @@ def test_lmca_keys_are_checked_by_the_estimators_constraints():
         check_lmca({"max_iter": "abc"})
     with pytest.raises(ConfigError, match=r"^lmca\.lams=\[1,inf\]: "):
         check_lmca({"lams": [1, float("inf")]})
-    check_config({"n_jobs": -1, "split": {"train_fraction": 0.7, "group_by": None}, "threshold": 0.5})
-    with pytest.raises(ConfigError, match=r"^threshold=2: must be a number in the closed interval \[0, 1\]$"):
-        check_config({"threshold": 2})
-    check_config({"features": {"crop_background": "neutral"}})
-    with pytest.raises(ConfigError, match=r"^features.crop_background=black: must be one of"):
-        check_config({"features": {"crop_background": "black"}})
-    check_config({"features": {"crop_shape": "box"}})
-    with pytest.raises(ConfigError, match=r"^features.crop_shape=round: must be one of"):
-        check_config({"features": {"crop_shape": "round"}})
+    check_config({"n_jobs": -1, "split": {"train_fraction": 0.7, "group_by": None}, "method": "lmca_shared"})
+    with pytest.raises(ConfigError, match=r"^method=lda: must be one of lmca, knn, svm, cnn_svm, lmca_shared$"):
+        check_config({"method": "lda"})
 
 
 def test_missing_index_file_is_one_line(capsys, tmp_path, tiny_dataset):

@@ -158,19 +158,32 @@ def test_predict_writes_the_files_the_guide_lists_for_every_new_capture(walkthro
     captures = sorted(p.name[: -len("_rgb.jpg")] for p in (walk.cwd / "my-new-captures").rglob("*_rgb.jpg"))
     assert len(captures) >= UNLABELLED_OBJECTS * 2
     long = pd.read_csv(art / "predictions.csv")
-    assert list(long.columns)[:4] == ["capture", "affordance", "vote_share", "predicted"]
+    assert list(long.columns) == ["capture", "affordance", "method", "score", "predicted", "n_models"]
     assert sorted(long["capture"].unique()) == captures
-    assert long["vote_share"].between(0, 1).all() and set(long["predicted"]) <= {0, 1}
-    assert ((long["vote_share"] >= 0.5) == (long["predicted"] == 1)).all()  # the guide's default threshold
+    assert set(long["method"]) == {"lmca_shared"}  # the guide's default method
+    assert long["score"].between(0, 1).all() and set(long["predicted"]) <= {0, 1}
+    assert ((long["score"] >= 0.5) == (long["predicted"] == 1)).all()  # LMCA-R shared's threshold
     wide = pd.read_csv(art / "affordances.csv", keep_default_na=False)
     assert sorted(wide["capture"]) == captures
-    per_capture = json.loads((art / "predictions.json").read_text())
+    predictions = json.loads((art / "predictions.json").read_text())
+    assert predictions["method"] == "lmca_shared" and predictions["threshold"] == 0.5
+    per_capture = predictions["captures"]
     assert sorted(per_capture) == captures
     for capture, info in per_capture.items():
         scores = long[long["capture"] == capture].set_index("affordance")
         assert info["affordances"] == [a for a in scores.index if scores.loc[a, "predicted"] == 1]
-        assert info["vote_share"] == pytest.approx(scores["vote_share"].to_dict(), abs=1e-6)
+        assert info["score"] == pytest.approx(scores["score"].to_dict(), abs=1e-6)
         assert wide.set_index("capture").loc[capture, "predicted"] == ";".join(info["affordances"])
+    # one picture per capture, the batch's sheet, and per object the mean over its views
+    assert sorted(p.stem for p in (art / "pictures").glob("*.png")) == captures
+    assert (art / "contact_sheet.png").stat().st_size > 0
+    per_object = pd.read_csv(art / "per_object.csv")
+    folder_of = {p.name[: -len("_rgb.jpg")]: p.parent.name for p in (walk.cwd / "my-new-captures").rglob("*_rgb.jpg")}
+    objects = long.assign(object=long["capture"].map(folder_of))  # an object is its captures' folder
+    for (obj, affordance), views in objects.groupby(["object", "affordance"]):
+        row = per_object[(per_object["object"] == obj) & (per_object["affordance"] == affordance)]
+        assert len(row) == 1 and int(row["n_views"].iloc[0]) == len(views)
+        assert float(row["score"].iloc[0]) == pytest.approx(views["score"].mean(), abs=1e-5)
 
 
 def test_the_labelled_walkthrough_trains_on_the_users_objects_and_writes_table1(walkthrough):

@@ -6,8 +6,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from affordlearn.evaluation import shared_groups as sg
 from affordlearn.evaluation import significance, transfer as tr
-from affordlearn.evaluation.baselines import baseline_scores, pca_grid, predictions_over_pca_grid
 from affordlearn.evaluation.metrics import roc_auc
 from affordlearn.evaluation.tables import LMCA_BETTER, render_latex, render_markdown
 
@@ -46,21 +46,6 @@ def test_label_blind_scores_match_their_definitions():
     assert tr.label_blind_scores(0.0)["always_positive_f1"] == 0.0
     with pytest.raises(ValueError):
         tr.label_blind_scores(1.5)
-
-
-@pytest.mark.parametrize("method", ["knn", "svm"])
-def test_baseline_scores_threshold_to_the_grid_predictions(method):
-    rng = np.random.default_rng(1)
-    X = rng.normal(size=(40, 6))
-    y = X[:, 0] + 0.5 * rng.normal(size=40) > 0
-    Q = rng.normal(size=(15, 6))
-    for p in pca_grid(6, 4):
-        score = baseline_scores(method, X, y, Q, p, k=3)
-        expected = predictions_over_pca_grid(method, X, y, Q, [p], k=3)[0]
-        assert np.array_equal(score > (0.5 if method == "knn" else 0.0), expected), p
-    if method == "knn":
-        assert set(np.round(baseline_scores("knn", X, y, Q, 0, k=3) * 3)) <= {0.0, 1.0, 2.0, 3.0}
-    assert np.all(baseline_scores("svm", X, np.ones(40, bool), Q, 2) == 1.0)
 
 
 def _toy():
@@ -191,7 +176,7 @@ def test_scored_affordances_need_both_classes_of_object():
 def test_grouped_folds_keep_objects_whole():
     domain = np.r_[np.zeros(12, int), np.ones(6, int)]
     groups = np.r_[np.repeat(list("abcdef"), 2), np.repeat(list("xyz"), 2)]
-    fold = tr.grouped_folds(domain, groups, 3)
+    fold = sg.grouped_folds(domain, groups, 3)
     for g in np.unique(groups):
         assert np.unique(fold[groups == g]).size == 1
     for f in range(3):
@@ -204,11 +189,11 @@ def test_domain_shift_finds_the_shifted_group():
     X_a, X_b = rng.normal(size=(n, 4)), rng.normal(size=(n, 4))
     X_b[:, 2:] += 3.0  # only the second group differs between the domains
     groups_a, groups_b = np.repeat(np.arange(20), 3), np.repeat(np.arange(20), 3) + 100
-    shift = tr.domain_shift_frame(X_a, X_b, groups_a, groups_b, [("same", 0, 2), ("moved", 2, 4)], n_folds=5)
+    shift = sg.domain_shift_frame(X_a, X_b, groups_a, groups_b, [("same", 0, 2), ("moved", 2, 4)], n_folds=5)
     auc = shift.set_index("group")["auc"]
     assert auc["moved"] > 0.95 and abs(auc["same"] - 0.5) < 0.15 and auc["all"] > 0.9
     assert list(shift["columns"]) == [2, 2, 4]
-    again = tr.domain_shift_frame(X_a, X_b, groups_a, groups_b, [("same", 0, 2), ("moved", 2, 4)], n_folds=5)
+    again = sg.domain_shift_frame(X_a, X_b, groups_a, groups_b, [("same", 0, 2), ("moved", 2, 4)], n_folds=5)
     pd.testing.assert_frame_equal(shift, again)
 
 
@@ -218,110 +203,59 @@ def test_domain_shift_over_fold_layouts_reports_mean_and_highest():
     X_b[:, 2:] += 0.6  # a small shift: each layout's AUC differs
     groups_a, groups_b = np.repeat(np.arange(20), 3), np.repeat(np.arange(10), 6) + 100
     spec = [("same", 0, 2), ("moved", 2, 4)]
-    one = tr.domain_shift_frame(X_a, X_b, groups_a, groups_b, spec, n_folds=5)
+    one = sg.domain_shift_frame(X_a, X_b, groups_a, groups_b, spec, n_folds=5)
     np.testing.assert_array_equal(one["auc"], one["auc_max"])  # one layout: its AUC is both
-    many = tr.domain_shift_frame(X_a, X_b, groups_a, groups_b, spec, n_folds=5, n_layouts=6, seed=11)
+    many = sg.domain_shift_frame(X_a, X_b, groups_a, groups_b, spec, n_folds=5, n_layouts=6, seed=11)
     assert (many["auc_max"] >= many["auc"]).all() and (many["auc_max"] > many["auc"]).any()
     # every layout's AUC by hand: layout 0 is grouped_folds', then seeds 12..16
     X = np.vstack([X_a, X_b])
     domain = np.r_[np.zeros(60, bool), np.ones(60, bool)]
     groups = np.r_[groups_a.astype(str), groups_b.astype(str)]
-    folds = [tr.grouped_folds(domain, groups, 5)] + [tr.shuffled_grouped_folds(domain, groups, 5, 11 + k)
+    folds = [sg.grouped_folds(domain, groups, 5)] + [sg.shuffled_grouped_folds(domain, groups, 5, 11 + k)
                                                       for k in range(1, 6)]
-    moved = [tr.domain_shift_auc(X[:, 2:4], domain, f) for f in folds]
+    moved = [sg.domain_shift_auc(X[:, 2:4], domain, f) for f in folds]
     row = many.set_index("group").loc["moved"]
     assert row["auc"] == pytest.approx(np.mean(moved)) and row["auc_max"] == pytest.approx(max(moved))
     assert one.set_index("group").loc["moved", "auc"] == pytest.approx(moved[0])
-    pd.testing.assert_frame_equal(many, tr.domain_shift_frame(X_a, X_b, groups_a, groups_b, spec, n_folds=5,
+    pd.testing.assert_frame_equal(many, sg.domain_shift_frame(X_a, X_b, groups_a, groups_b, spec, n_folds=5,
                                                               n_layouts=6, seed=11))
     with pytest.raises(ValueError, match="at least one fold layout"):
-        tr.domain_shift_frame(X_a, X_b, groups_a, groups_b, spec, n_layouts=0)
+        sg.domain_shift_frame(X_a, X_b, groups_a, groups_b, spec, n_layouts=0)
 
 
 def test_shuffled_grouped_folds_keep_objects_whole_and_both_domains_in_every_fold():
     domain = np.r_[np.zeros(40, bool), np.ones(20, bool)]
     groups = np.r_[np.repeat(np.arange(20), 2), np.repeat(np.arange(10), 2) + 100].astype(str)
-    a = tr.shuffled_grouped_folds(domain, groups, 5, seed=1)
+    a = sg.shuffled_grouped_folds(domain, groups, 5, seed=1)
     for g in np.unique(groups):
         assert np.unique(a[groups == g]).size == 1
     for f in range(5):
         assert {True, False} <= set(domain[a == f])
         assert (domain[a == f]).sum() == 4 and (~domain[a == f]).sum() == 8  # 2 real and 4 synthetic objects
-    np.testing.assert_array_equal(a, tr.shuffled_grouped_folds(domain, groups, 5, seed=1))
-    assert not np.array_equal(a, tr.shuffled_grouped_folds(domain, groups, 5, seed=2))
-
-
-def test_object_folds_deal_whole_objects_and_are_seeded():
-    objects = np.repeat(list("abcdefg"), 3)
-    fold = tr.object_folds(objects, 3, seed=0)
-    for o in np.unique(objects):
-        assert np.unique(fold[objects == o]).size == 1
-    per_fold = [np.unique(objects[fold == f]).size for f in range(3)]
-    assert sorted(per_fold) == [2, 2, 3]
-    assert np.array_equal(fold, tr.object_folds(objects, 3, seed=0))
-    with pytest.raises(ValueError, match="folds"):
-        tr.object_folds(objects, 8, seed=0)
-
-
-def test_nested_group_drops_leave_out_the_most_shifted_first():
-    shift = pd.DataFrame({"group": ["hog", "volume", "fpfh", "all"], "columns": [4, 1, 3, 8],
-                          "auc": [0.95, 0.6, 0.8, 0.97]})
-    assert tr.nested_group_drops(shift) == [[], ["hog"], ["hog", "fpfh"]]
-
-
-def test_mean_validation_auc_uses_affordances_with_both_classes():
-    objects = np.array(["a", "a", "b", "b"])
-    labels = {"x": np.array([1, 1, 0, 0], bool), "only_pos": np.ones(4, bool)}
-    calls = []
-
-    def share(affordance):
-        calls.append(affordance)
-        return np.array([0.9, 0.2, 0.5, 0.1])
-
-    assert tr.mean_validation_auc(share, labels, np.ones(4, bool), objects) == pytest.approx(0.75)
-    assert calls == ["x"]
-    assert np.isnan(tr.mean_validation_auc(share, {"only_pos": np.ones(4, bool)}, np.ones(4, bool), objects))
+    np.testing.assert_array_equal(a, sg.shuffled_grouped_folds(domain, groups, 5, seed=1))
+    assert not np.array_equal(a, sg.shuffled_grouped_folds(domain, groups, 5, seed=2))
 
 
 def test_shared_groups_keep_the_groups_the_domains_share():
     shift = pd.DataFrame({"group": ["volume", "hog", "brightness", "all"], "columns": [1, 40, 11, 52],
                           "auc": [0.62, 0.95, 0.8, 0.99]})
-    assert tr.shared_groups(shift, 0.8) == ["volume", "brightness"]  # at most the bound; "all" never counts
-    assert tr.shared_groups(shift, 0.6) == []
-    assert tr.shared_groups(shift, 1.0) == ["volume", "hog", "brightness"]
+    assert sg.shared_groups(shift, 0.8) == ["volume", "brightness"]  # at most the bound; "all" never counts
+    assert sg.shared_groups(shift, 0.6) == []
+    assert sg.shared_groups(shift, 1.0) == ["volume", "hog", "brightness"]
     # with several fold layouts a group is shared only if every layout's AUC is in bound
     shift["auc_max"] = [0.66, 0.97, 0.83, 0.99]
-    assert tr.shared_groups(shift, 0.8) == ["volume"]
-    assert tr.shared_groups(shift, 0.85) == ["volume", "brightness"]
+    assert sg.shared_groups(shift, 0.8) == ["volume"]
+    assert sg.shared_groups(shift, 0.85) == ["volume", "brightness"]
 
 
 def test_group_columns_mark_exactly_the_named_groups():
     from affordlearn.files import FeatureGroup
 
     groups = [FeatureGroup("volume", 0, 1, False), FeatureGroup("hog", 1, 5, False), FeatureGroup("fpfh", 5, 8, True)]
-    np.testing.assert_array_equal(tr.group_columns(groups, ["volume", "fpfh"], 8),
+    np.testing.assert_array_equal(sg.group_columns(groups, ["volume", "fpfh"], 8),
                                   [True, False, False, False, False, True, True, True])
-    assert not tr.group_columns(groups, [], 8).any()
-    assert not tr.group_columns(groups, ["colour"], 8).any()  # a name no group has marks nothing
-    assert tr.group_columns(groups, ["hog", "volume", "fpfh"], 8).all()
+    assert not sg.group_columns(groups, [], 8).any()
+    assert not sg.group_columns(groups, ["colour"], 8).any()  # a name no group has marks nothing
+    assert sg.group_columns(groups, ["hog", "volume", "fpfh"], 8).all()
 
 
-def test_match_moments_gives_every_column_the_reference_mean_and_sd():
-    from affordlearn.evaluation.transfer import match_moments
-
-    rng = np.random.default_rng(3)
-    reference = rng.normal(size=(200, 4)) * [1.0, 2.0, 0.5, 3.0] + [0.0, 5.0, -1.0, 2.0]
-    new = rng.normal(size=(50, 4)) * [4.0, 0.1, 1.0, 1.0] + [10.0, -3.0, 0.0, 2.0]
-    new[:, 3] = 7.0  # a column the new captures never vary
-    moved = match_moments(new, reference)
-    np.testing.assert_allclose(moved[:, :3].mean(axis=0), reference[:, :3].mean(axis=0), atol=1e-12)
-    np.testing.assert_allclose(moved[:, :3].std(axis=0), reference[:, :3].std(axis=0), rtol=1e-12)
-    np.testing.assert_allclose(moved[:, 3], reference[:, 3].mean())  # constant: the reference's mean
-    # it undoes any per-column gain and offset of the new domain (a brighter camera), and keeps each
-    # column's order (a monotone map), so a model sees the same captures whatever the gain
-    gained = new * [3.0, 0.2, 7.0, 1.0] + [-4.0, 100.0, 0.5, 9.0]
-    np.testing.assert_allclose(match_moments(gained, reference), moved, atol=1e-9)
-    assert (np.argsort(moved[:, 0]) == np.argsort(new[:, 0])).all()
-    assert match_moments(new[:0], reference).shape == (0, 4)
-    with pytest.raises(ValueError, match="same columns"):
-        match_moments(new[:, :3], reference)

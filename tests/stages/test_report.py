@@ -302,10 +302,11 @@ def test_one_synthetic_to_real_section_per_real_dataset_each_named(pipeline, tmp
         return artifacts.produce(cfg, "transfer", config=config, inputs={"train": train, "features": real}, build=build)
 
     default = {k: v for k, v in artifacts.effective_config(artifacts.stage_defaults("transfer")).items()
-               if k in ("threshold", "vote", "lmca_score")}
+               if k in ("methods", "lmca_shared")}
     doa = transfer_on("/data/doa-rgbd", default)
     cornell = transfer_on("/data/cornell-rgbd", default)
-    transfer_on("/data/doa-rgbd", {**default, "threshold": 0.4})  # an experiment on doa-rgbd: not the default one
+    experiment = {**default, "lmca_shared": {**default["lmca_shared"], "cnn_components": 32}}
+    transfer_on("/data/doa-rgbd", experiment)  # an experiment on doa-rgbd: not the default one
     art = report.run(fakes.compose("report", outputs))
     md = art.file("report.md").read_text()
     assert md.index("## 5. Synthetic to real: cornell-rgbd") < md.index("## 5. Synthetic to real: doa-rgbd")

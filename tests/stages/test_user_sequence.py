@@ -29,8 +29,8 @@ TINY_SYNTH = ["synth.n_objects=6", "synth.n_captures=15", "synth.materials.crops
 #: few splits, a one-point grid and 1-NN, so 15 synthetic captures train (each class needs k + 1 per CV fold)
 SMALL_TRAIN = ["split.n_splits=2", "split.cv_folds=2", "split.train_fraction=0.8", "lmca.n_neighbors=1",
                "lmca.cs=[1.0]", "lmca.lams=[1.0]"]
-SMALL_TRANSFER = ["evaluate.pca_max_components=2", "domain_shift_folds=2", "domain_shift_layouts=1",
-                  "shared_groups.cnn_components=2"]
+SMALL_TRANSFER = ["evaluate.pca_max_components=2", "lmca_shared.shift_folds=2", "lmca_shared.shift_layouts=1",
+                  "lmca_shared.cnn_components=2"]
 
 
 def small_folder(target: Path) -> Path:
@@ -90,9 +90,10 @@ def test_a_new_users_sequence_uses_the_inputs_it_should(tmp_path, capsys):
     before = sorted(p.relative_to(root) for p in root.rglob("*") if ".used" not in p.parts)
     folder = small_folder(tmp_path / "doa-small")
     refused(*run(capsys, "train", *base, "+split.grup_by=object")[::2], "split.grup_by: no such setting")
-    refused(*run(capsys, "predict", *base, f"captures={folder}", "lmca_score=sof")[::2],
-            "lmca_score=sof: must be one of vote, soft")
-    refused(*run(capsys, "predict", *base, f"captures={folder}", "threshold=2")[::2], "threshold=2: must be a number")
+    refused(*run(capsys, "predict", *base, f"captures={folder}", "method=lmca_sharde")[::2],
+            "method=lmca_sharde: must be one of lmca, knn, svm, cnn_svm, lmca_shared")
+    refused(*run(capsys, "predict", *base, f"captures={folder}", "lmca_shared.cnn_components=-1")[::2],
+            "lmca_shared.cnn_components=-1: must be an integer >= 0")
     assert sorted(p.relative_to(root) for p in root.rglob("*") if ".used" not in p.parts) == before
 
     # the user's folder: extracted (the 8-bit capture skipped), then a train on it that cannot train
@@ -115,15 +116,15 @@ def test_a_new_users_sequence_uses_the_inputs_it_should(tmp_path, capsys):
     assert "pouring" in set(scored["affordance"])  # Mug pours, Knife does not; the synthetic model trained it
 
     # predict without model=: the same synthetic-trained model, and every capture gets its vote shares
-    code, _, err = run(capsys, "predict", *base, f"captures={folder}")
+    code, _, err = run(capsys, "predict", *base, f"captures={folder}", *SMALL_TRANSFER)
     assert code == 0, err
     predicted = artifacts.complete_artifacts(root, "predict")[0]
     assert predicted.manifest["inputs"]["train"]["key"] == synthetic_train.key
     shares = pd.read_csv(predicted.file("predictions.csv"))
     assert set(shares["capture"]) == {c for cs in OBJECTS.values() for c in cs}  # Mug004 skipped by ingest
-    assert shares["vote_share"].notna().all() and shares["affordance"].nunique() >= 1
+    assert shares["score"].notna().all() and shares["affordance"].nunique() >= 1
     # on_error=fail fails on the reused ingest that skipped the 8-bit capture
-    refused(*run(capsys, "predict", *base, f"captures={folder}", "on_error=fail")[::2],
+    refused(*run(capsys, "predict", *base, f"captures={folder}", *SMALL_TRANSFER, "on_error=fail")[::2],
             "on_error=fail but this reused ingest artifact skipped 1 item(s), e.g. Mug004")
 
     # report: the synthetic train's evaluate, its transfer (named by dataset), its training data named truly
