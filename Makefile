@@ -7,7 +7,8 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 MODEL  := models/mobilenetv2-12-int8.onnx
 SHARED_MODEL := ../shared/models/mobilenetv2-12-int8.onnx
-REAL_CAPTURES := ../shared/data/doa-rgbd
+# The labelled real sets the synthetic-to-real table is scored on, each when it exists (one report section each).
+REAL_CAPTURES := ../shared/data/doa-rgbd ../shared/data/cornell-rgbd
 export OMP_NUM_THREADS ?= 1
 export OPENBLAS_NUM_THREADS ?= 1
 export MKL_NUM_THREADS ?= 1
@@ -66,11 +67,13 @@ paper-tables: setup
 	$(BIN)/affordlearn select $(SEED_ARG)
 	$(BIN)/affordlearn associate $(SEED_ARG)
 	$(BIN)/affordlearn project $(SEED_ARG)
-	@if [ -d $(REAL_CAPTURES) ]; then \
-		$(BIN)/affordlearn transfer captures=$(REAL_CAPTURES) $(SEED_ARG); \
-	else \
-		echo "no $(REAL_CAPTURES): skipping the synthetic-to-real table (affordlearn transfer captures=<labelled real folder>)"; \
-	fi
+	@set -e; for real in $(REAL_CAPTURES); do \
+		if [ -d $$real ]; then \
+			$(BIN)/affordlearn transfer captures=$$real $(SEED_ARG); \
+		else \
+			echo "no $$real: no synthetic-to-real table on it (affordlearn transfer captures=<labelled real folder>)"; \
+		fi; \
+	done
 	$(BIN)/affordlearn report $(SEED_ARG)
 	$(BIN)/affordlearn lock
 
@@ -82,11 +85,13 @@ seed-run:
 	$(BIN)/affordlearn extract seed=$(SEED) outputs_root=outputs/seeds/$(SEED)
 	$(BIN)/affordlearn train seed=$(SEED) outputs_root=outputs/seeds/$(SEED)
 	$(BIN)/affordlearn evaluate ablation=true seed=$(SEED) outputs_root=outputs/seeds/$(SEED)
-	@if [ -d $(REAL_CAPTURES) ]; then \
-		$(BIN)/affordlearn transfer captures=$(REAL_CAPTURES) seed=$(SEED) outputs_root=outputs/seeds/$(SEED); \
-	else \
-		echo "no $(REAL_CAPTURES): no synthetic-to-real table for seed $(SEED)"; \
-	fi
+	@set -e; for real in $(REAL_CAPTURES); do \
+		if [ -d $$real ]; then \
+			$(BIN)/affordlearn transfer captures=$$real seed=$(SEED) outputs_root=outputs/seeds/$(SEED); \
+		else \
+			echo "no $$real: no synthetic-to-real table on it for seed $(SEED)"; \
+		fi; \
+	done
 
 # The seed sweep (after paper-tables: its run is the first seed), then the report again with the spread,
 # locked (the lock then names the seeds artifact, and readme-tables writes its spread).

@@ -377,6 +377,12 @@ def made_from(outputs_root: str | Path, stage: str, sources: Artifact | Iterable
             if any(built_from_artifact(outputs_root, art, source) for source in sources)]
 
 
+def real_dataset(transfer: Artifact) -> str:
+    """The labelled captures a transfer artifact scored (its real features' dataset)."""
+    recorded = (transfer.manifest.get("inputs") or {}).get("features", {}).get("dataset")
+    return str(recorded or transfer.manifest.get("notes", {}).get("captures") or "the real captures")
+
+
 def failure(art: Artifact) -> str | None:
     """Why ``art`` may not be another stage's input (None: it may): a train artifact that trained
     no affordance stays complete (its results.csv says why) but is never an input."""

@@ -8,4 +8,5 @@ defaults:
 
 seeds:
   extra: [1, 2]            # seeds compared with the main run's `seed` (make paper-tables-seeds SEEDS="1 2")
+  real: doa-rgbd           # the labelled real folder (by name) whose transfer table's averages are spread over the seeds
   dpi: 120                   # resolution of the seed-spread figure

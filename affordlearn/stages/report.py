@@ -231,12 +231,6 @@ def _checklist(inputs: dict, seeds: artifacts.Artifact | None, trained_on: str) 
     return blocks
 
 
-def real_dataset(transfer: artifacts.Artifact) -> str:
-    """The labelled captures a transfer artifact scored (its real features' dataset)."""
-    recorded = (transfer.manifest.get("inputs") or {}).get("features", {}).get("dataset")
-    return str(recorded or transfer.manifest.get("notes", {}).get("captures") or "the real captures")
-
-
 def transfers_of(cfg, train: artifacts.Artifact) -> list[artifacts.Artifact]:
     """Every transfer of ``train``: ``inputs.transfer``, else per real dataset the one
     :func:`affordlearn.artifacts.choose` takes (several settings on one dataset: the default ones)."""
@@ -245,7 +239,7 @@ def transfers_of(cfg, train: artifacts.Artifact) -> list[artifacts.Artifact]:
     outputs_root = cfg.get("outputs_root", "outputs")
     by_dataset: dict[str, list[artifacts.Artifact]] = {}
     for art in artifacts.made_from(outputs_root, "transfer", train):
-        by_dataset.setdefault(real_dataset(art), []).append(art)
+        by_dataset.setdefault(artifacts.real_dataset(art), []).append(art)
     return [artifacts.choose(outputs_root, "transfer", found, f" of train {train.key} on {dataset}", "inputs.transfer",
                              given=cfg)
             for dataset, found in sorted(by_dataset.items())]
@@ -277,7 +271,7 @@ def _transfer(transfers: list[artifacts.Artifact], trained_on: str, figures: _Fi
 def _one_transfer(transfer: artifacts.Artifact, trained_on: str, figures: _Figures) -> list[doc.Block]:
     """One "Synthetic to real" section: the model of ``trained_on`` scored on one real dataset."""
     counts = transfer.manifest.get("counts", {})
-    dataset = real_dataset(transfer)
+    dataset = artifacts.real_dataset(transfer)
     blocks = [doc.heading(f"5. Synthetic to real: {Path(dataset).name}")]
     blocks.append(doc.paragraph(
         f"The model trained on {trained_on} only, scored on {counts.get('captures', '?')} real captures of "
@@ -338,7 +332,7 @@ def _provenance(outputs_root, inputs: dict[str, artifacts.Artifact],
     blocks = [doc.heading("6. Provenance: data, configs and artifacts")]
     dataset = _capture_folder(outputs_root, train)  # the training data, never a transfer's real captures
     blocks.append(doc.paragraph(f"Dataset: `{dataset}` ({artifacts.dataset_of(outputs_root, train)})"
-                                + "".join(f"; transfer `{t.key}` scored `{real_dataset(t)}`" for t in inputs.values()
+                                + "".join(f"; transfer `{t.key}` scored `{artifacts.real_dataset(t)}`" for t in inputs.values()
                                           if t.stage == "transfer")))
     train_keys = {name: art.manifest.get("inputs", {}).get("train", {}).get("key") for name, art in inputs.items()}
     distinct = {k for k in train_keys.values() if k}

@@ -53,11 +53,13 @@ def evaluate_for_seed(outputs_root: str | Path, seed: int) -> tuple[artifacts.Ar
                            f"`make paper-tables SEED={seed}`) first")
 
 
-def transfer_for(root: Path, evaluate: artifacts.Artifact) -> artifacts.Artifact | None:
-    """The transfer artifact in ``root`` scored with ``evaluate``'s train artifact (None: none)."""
+def transfer_for(root: Path, evaluate: artifacts.Artifact, real: str) -> artifacts.Artifact | None:
+    """The transfer artifact in ``root`` scored with ``evaluate``'s train artifact on the labelled
+    folder named ``real`` (None: none)."""
     train = artifacts.upstream(root, evaluate, "train")
-    found = artifacts.made_from(root, "transfer", train)
-    return artifacts.choose(root, "transfer", found, f" made from train {train.key}", "inputs.transfer") if found else None
+    found = [t for t in artifacts.made_from(root, "transfer", train) if Path(artifacts.real_dataset(t)).name == real]
+    return (artifacts.choose(root, "transfer", found, f" made from train {train.key} on {real}", "inputs.transfer")
+            if found else None)
 
 
 def run(cfg) -> artifacts.Artifact:
@@ -68,7 +70,8 @@ def run(cfg) -> artifacts.Artifact:
                                "each once")
     found = {s: evaluate_for_seed(outputs_root, s) for s in seeds}
     evaluations = {s: art for s, (art, _) in found.items()}
-    transfers = {s: t for s, (art, root) in found.items() if (t := transfer_for(root, art)) is not None}
+    real = str(cfg.seeds.real)
+    transfers = {s: t for s, (art, root) in found.items() if (t := transfer_for(root, art, real)) is not None}
     if transfers and len(transfers) < len(seeds):
         log.info("seeds: transfer artifacts for seeds %s only; the transfer spread is over those",
                  ", ".join(str(s) for s in transfers))
@@ -96,7 +99,8 @@ def run(cfg) -> artifacts.Artifact:
 
     inputs = {f"evaluate_seed{s}": art for s, art in evaluations.items()}
     inputs.update({f"transfer_seed{s}": art for s, art in transfers.items()})
-    return artifacts.produce(cfg, "seeds", config={"seeds": seeds}, inputs=inputs, build=build)
+    return artifacts.produce(cfg, "seeds", config={"seeds": seeds, "real": real},
+                             inputs=inputs, build=build)
 
 
 main = hydra_stage("seeds", run)

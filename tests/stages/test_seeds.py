@@ -51,7 +51,7 @@ def test_spread_over_the_main_run_and_an_extra_seed(tmp_path):
         seeds.run(_compose(tmp_path, ["seeds.extra=[0]"]))
 
 
-def _fake_transfer(root, evaluate, shared_auc, purpose_note=None):
+def _fake_transfer(root, evaluate, shared_auc, purpose_note=None, real="doa-rgbd"):
     cfg = {"outputs_root": str(root)}
     train = artifacts.upstream(root, evaluate, "train")
 
@@ -60,8 +60,10 @@ def _fake_transfer(root, evaluate, shared_auc, purpose_note=None):
                       {"affordance": "average", "lmca_f1": 0.4, "lmca_auc": 0.8, "cnn_svm_f1": 0.5, "cnn_svm_auc": 0.85,
                        "lmca_shared_f1": 0.6, "lmca_shared_auc": shared_auc}]).to_csv(out.dir / "transfer.csv",
                                                                                            index=False)
+        out.note("captures", f"/data/{real}")  # the labelled folder it scored
 
-    return artifacts.produce(cfg, "transfer", config={"shared": shared_auc}, inputs={"train": train}, build=build)
+    return artifacts.produce(cfg, "transfer", config={"shared": shared_auc, "real": real}, inputs={"train": train},
+                             build=build)
 
 
 def test_spread_takes_each_seeds_transfer_table_when_there(tmp_path):
@@ -89,11 +91,15 @@ def test_a_transfer_of_another_training_is_not_that_seeds(tmp_path):
     main = _fake_run(tmp_path, 0, 0.70, 0.60, 30.0)
     _fake_run(tmp_path / "seeds" / "1", 1, 0.60, 0.65, 40.0)
     other = _fake_run(tmp_path / "elsewhere", 0, 0.5, 0.5, 10.0)
-    assert seeds.transfer_for(tmp_path, main) is None
+    assert seeds.transfer_for(tmp_path, main, "doa-rgbd") is None
     _fake_transfer(tmp_path / "elsewhere", other, 0.9)
-    assert seeds.transfer_for(tmp_path, main) is None  # another root's training
+    assert seeds.transfer_for(tmp_path, main, "doa-rgbd") is None  # another root's training
     mine = _fake_transfer(tmp_path, main, 0.86)
-    assert seeds.transfer_for(tmp_path, main).key == mine.key
+    assert seeds.transfer_for(tmp_path, main, "doa-rgbd").key == mine.key
+    # the same train's transfer on a second real folder is that folder's, never mixed into doa-rgbd's spread
+    cornell = _fake_transfer(tmp_path, main, 0.5, real="cornell-rgbd")
+    assert seeds.transfer_for(tmp_path, main, "doa-rgbd").key == mine.key
+    assert seeds.transfer_for(tmp_path, main, "cornell-rgbd").key == cornell.key
     art = seeds.run(_compose(tmp_path, ["seeds.extra=[1]"]))  # seed 1 has none: its cells are empty
     per_seed = pd.read_csv(art.file("seeds.csv"))
     assert per_seed["transfer_lmca_shared_auc"].iloc[0] == 0.86 and pd.isna(per_seed["transfer_lmca_shared_auc"].iloc[1])
