@@ -15,6 +15,12 @@ Real captures need two allowances beyond "points 1-50 cm above the plane" (SPEC 
 * Glass returns little depth: thick dropout holes touching the object join its mask (not its
   cloud), and so does whatever the mask encloses (a bowl's floor, a mug's inside). The mask is
   therefore a superset of the points' pixels.
+
+What is an object is a question of the table, not of one rig: a candidate must rest on the table
+(its lowest points within the depth noise of it) and stand over it (the table reaches beyond its
+base, seen from the camera). A wall or a board rising behind the table's far edge, furniture beyond
+it, and a gripper or a hand held above it fail one or the other (:func:`candidate_verdict`); the
+reasons are kept (``ObjectSegment.rejected``), and so is why the object was chosen among the rest.
 """
 
 from __future__ import annotations
@@ -24,6 +30,8 @@ from typing import Mapping
 
 import cv2
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 from affordlearn.geometry.backproject import valid_depth_m
 from affordlearn.geometry.cluster import object_inliers, voxel_clusters
@@ -52,6 +60,10 @@ class ObjectSegment:
         255 on the object's pixels (depth image size).
     n_table_points : int
         Inliers of the table plane (for diagnostics).
+    chosen : str
+        Why this candidate was chosen among those on the table.
+    rejected : tuple of str
+        Why each rejected candidate is not an object on the table.
     """
 
     xyz: np.ndarray
@@ -60,6 +72,8 @@ class ObjectSegment:
     plane: np.ndarray
     mask: np.ndarray
     n_table_points: int
+    chosen: str = ""
+    rejected: tuple = ()
 
 
 def _disk(size: int) -> np.ndarray:
@@ -231,6 +245,65 @@ def rays_to_surface(
     return ray * t[:, None]
 
 
+#: Bearing bins (round the camera's foot on the table plane) of :func:`table_reach`: half a degree.
+REACH_BINS = 720
+
+
+def _bearing_bins(uv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Bearing bin and distance of table-frame points from the camera's foot (the frame's origin)."""
+    theta = np.arctan2(uv[:, 1], uv[:, 0])
+    bins = ((theta + np.pi) / (2 * np.pi) * REACH_BINS).astype(np.int64) % REACH_BINS
+    return bins, np.hypot(uv[:, 0], uv[:, 1])
+
+
+def table_reach(table_uv: np.ndarray) -> np.ndarray:
+    """How far the table reaches from the camera's foot on its plane, per bearing bin (metres; -inf
+    where no table point lies). ``table_uv``: the table's points in :func:`table_frame` coordinates,
+    whose origin is the camera's foot. A bin the table's sampling missed takes its neighbours' reach."""
+    bins, r = _bearing_bins(table_uv)
+    reach = np.full(REACH_BINS, -np.inf)
+    np.maximum.at(reach, bins, r)
+    return np.maximum(reach, np.maximum(np.roll(reach, 1), np.roll(reach, -1)))
+
+
+def candidate_verdict(
+    height: np.ndarray,
+    uv: np.ndarray,
+    z: np.ndarray,
+    reach: np.ndarray,
+    *,
+    quantile: float = 0.05,
+    max_gap_m: float = 0.02,
+    base_band_m: float = 0.02,
+    beyond_margin_m: float = 0.03,
+    min_over_share: float = 0.5,
+) -> str | None:
+    """Why a candidate (its measured points: ``height`` above the table surface, ``uv`` in the table
+    frame, camera depth ``z``) is not an object on the table, or None when it is one.
+
+    It rests on the table when its lowest points (the ``quantile`` of its heights: a few flying
+    pixels do not count) are at most ``max_gap_m`` above the surface, a gap that grows as the
+    depth noise does, with the square of the distance beyond 1 m. Its base (the points within
+    ``base_band_m`` of its lowest) stands over the table when, for at least ``min_over_share`` of
+    them, the table ``reach`` at their bearing lies at least ``beyond_margin_m`` farther from the
+    camera: the table goes on behind an object on it, not behind a wall at its far edge, and not
+    beside furniture off its side.
+    """
+    if len(height) == 0:
+        return None  # flat evidence only (dropout holes, colour): found on the table itself
+    low = float(np.quantile(height, quantile))
+    z_low = float(np.median(z[height <= low + base_band_m]))
+    gap = max_gap_m * max(1.0, z_low**2)
+    if low > gap:
+        return f"held {100 * low:.0f} cm above the table (a gripper, a hand)"
+    base = height <= low + base_band_m
+    bins, r = _bearing_bins(uv[base])
+    over = float(np.mean(r + beyond_margin_m <= reach[bins]))
+    if over < min_over_share:
+        return f"beyond the table's edge (the table reaches past {100 * over:.0f} % of its base: a wall, furniture)"
+    return None
+
+
 def segment_object(
     depth: np.ndarray,
     intrinsics: Mapping[str, float],
@@ -263,6 +336,8 @@ def segment_object(
     outlier_min_neighbours: int = 8,
     outlier_gap_m: float = 0.02,
     outlier_min_cluster_share: float = 0.02,
+    rest: Mapping[str, float] | None = None,
+    join_m: float = 0.04,
     seed: int = 0,
     support: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> ObjectSegment:
@@ -271,8 +346,9 @@ def segment_object(
     Back-project, RANSAC the table plane facing the camera, measure heights above the table
     surface, seed objects with voxel clusters of points ``min_height_m``-``max_height_m`` high
     (and, with ``fill_dropout``, with dropout holes the table surrounds), grow each seed in the
-    image into touching points at least ``grow_height_m`` high, and keep the object whose pixel
-    centroid is nearest the image centre. Its points then lose the isolated ones and small
+    image into touching points at least ``grow_height_m`` high, reject those that do not rest on
+    the table and stand over it (:func:`candidate_verdict` with the ``rest`` arguments), and keep,
+    among the large ones left, the one whose pixel centroid is nearest the image centre. Its points then lose the isolated ones and small
     detached clusters (:func:`~affordlearn.geometry.cluster.object_inliers` with the
     ``outlier_*`` arguments): growing in the image joins the flying pixels at every depth edge,
     which lie in 3-D far behind the object.
@@ -386,18 +462,60 @@ def segment_object(
     seeded[np.unique(comp[seeds | flat])] = True
     seeded[0] = False
     centre = ((shape[0] - 1) / 2.0, (shape[1] - 1) / 2.0)
+    counts = np.bincount(comp.ravel(), minlength=n_comp)
+    # Only candidates that rest on the table and stand over it are objects on it.
+    frame = table_frame(plane)
+    uv_all = xyz @ frame[:2].T.astype(np.float32)
+    reach = table_reach(uv_all[_table_points(rows, cols, inliers, shape)])
+    point_comp = comp[rows, cols]
+    on = seeded[point_comp] & (height <= max_height_m)
+    order = np.argsort(point_comp[on], kind="stable")
+    index = np.nonzero(on)[0][order]
+    starts = np.searchsorted(point_comp[index], np.arange(n_comp + 1))
+    rejected = []
+    for c in np.nonzero(seeded)[0]:
+        pts = index[starts[c]:starts[c + 1]]
+        why = candidate_verdict(height[pts], uv_all[pts], xyz[pts, 2], reach, **(rest or {}))
+        if why is not None:
+            seeded[c] = False
+            extent = float(np.ptp(uv_all[pts], axis=0).max()) if len(pts) else 0.0
+            rejected.append(f"{int(counts[c])} px, {100 * extent:.0f} cm across: {why}")
+    if not seeded.any():
+        raise SegmentationError(f"no object on the table ({len(rejected)} candidate(s) rejected: "
+                                + "; ".join(rejected) + ")")
+    # One object may fall apart into candidates (a thin frame, dark parts without depth): those
+    # within join_m of each other on the table are one object.
     rr, cc = np.nonzero(seeded[comp])
     lab_ = comp[rr, cc]
-    counts = np.bincount(lab_, minlength=n_comp).astype(np.float64)
+    point_of = np.full(shape, -1, np.int64)
+    point_of[rows, cols] = np.arange(len(rows))
+    pt = point_of[rr, cc]
+    measured_here = pt >= 0
+    measured_here[measured_here] = height[pt[measured_here]] <= max_height_m
+    uv = np.empty((len(rr), 2), np.float32)
+    uv[measured_here] = uv_all[pt[measured_here]]
+    ray = rays_to_surface(rr[~measured_here], cc[~measured_here], k, plane, np.zeros(1))
+    uv[~measured_here] = np.clip(np.nan_to_num(ray @ frame[:2].T, nan=10.0), -10.0, 10.0)  # a ray past the table: far off
+    group = join_candidates(lab_, uv, n_comp, join_m)
+    size = np.bincount(group, minlength=n_comp).astype(np.float64)
     with np.errstate(invalid="ignore", divide="ignore"):
-        mean_r = np.bincount(lab_, weights=rr, minlength=n_comp) / counts
-        mean_c = np.bincount(lab_, weights=cc, minlength=n_comp) / counts
-    # Nearest the centre among the large components: a stray hole or cloth fold near the
+        mean_r = np.bincount(group, weights=rr, minlength=n_comp) / size
+        mean_c = np.bincount(group, weights=cc, minlength=n_comp) / size
+    present = size > 0
+    # Nearest the centre among the large objects: a stray hole or cloth fold near the
     # centre must not win over the object beside it.
-    large = seeded & (counts >= min_relative_area * counts[seeded].max())
+    large = present & (size >= min_relative_area * size.max())
     dist = np.where(large, np.hypot(mean_r - centre[0], mean_c - centre[1]), np.inf)
     chosen = int(np.argmin(dist))
-    region = comp == chosen
+    n_large, n_small = int(large.sum()), int(present.sum() - large.sum())
+    parts = int(len(np.unique(lab_[group == chosen])))
+    why_chosen = ("the only object on the table" if n_large + n_small == 1 else
+                  f"nearest the image centre of {n_large} object(s) at least {min_relative_area:g} of the "
+                  f"largest's area ({n_small} smaller left out)")
+    if parts > 1:
+        why_chosen += f"; {parts} candidates within {100 * join_m:g} cm of each other joined"
+    region = np.zeros(shape, dtype=bool)
+    region[rr[group == chosen], cc[group == chosen]] = True
 
     # Measured points: the region's valid pixels above the growth height; flat evidence
     # without such a height is placed on the table surface.
@@ -422,7 +540,35 @@ def segment_object(
     mask[obj_pix[:, 0], obj_pix[:, 1]] = 255
     mask[region & inside] = 255
     mask = fill_enclosed(close_mask(mask, mask_close_px))
-    return ObjectSegment(obj_xyz, obj_pix, filled, plane.astype(np.float64), mask, int(inliers.sum()))
+    return ObjectSegment(obj_xyz, obj_pix, filled, plane.astype(np.float64), mask, int(inliers.sum()),
+                         why_chosen, tuple(rejected))
+
+
+def join_candidates(label: np.ndarray, uv: np.ndarray, n_labels: int, join_m: float) -> np.ndarray:
+    """Object of every candidate pixel (``label``: its candidate, ``uv``: where it lies on the table
+    plane): candidates whose pixels come within about ``join_m`` of each other (touching cells of
+    that size) are one object, numbered by its smallest candidate label."""
+    if len(label) == 0:
+        return label
+    cell = voxel_clusters(np.column_stack([uv, np.zeros(len(uv))]), join_m)
+    n_cells = int(cell.max()) + 1
+    graph = coo_matrix((np.ones(len(label), np.int8), (label, n_labels + cell)), shape=(n_labels + n_cells,) * 2)
+    _, joined = connected_components(graph, directed=False)
+    first = np.full(joined.max() + 1, n_labels, np.int64)
+    np.minimum.at(first, joined[label], label)
+    return first[joined[label]]
+
+
+def _table_points(rows: np.ndarray, cols: np.ndarray, inliers: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """The plane's inliers (bool per point) in its largest 8-connected image region: the table
+    itself, not stray points elsewhere in view that happen to lie in its plane."""
+    image = np.zeros(shape, np.uint8)
+    image[rows[inliers], cols[inliers]] = 1
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(image, connectivity=8)
+    if n <= 2:
+        return inliers
+    largest = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+    return inliers & (labels[rows, cols] == largest)
 
 
 def _hull_area_m2(uv: np.ndarray) -> float:
