@@ -80,7 +80,7 @@ def read_affordances(ingest) -> list[str]:
 
 SEGMENT_COLUMNS = [
     "capture", "object", "n_points", "n_filled", "extent_x", "extent_y", "extent_z",
-    "box_long", "box_mid", "box_short", "table_points", "mask_source",
+    "box_long", "box_mid", "box_short", "table_points", "mask_source", "chosen", "rejected",
 ]
 
 

@@ -23,8 +23,10 @@ def fit_table_plane(
     seed: int = 0,
     max_points: int = 8000,
     min_facing_cos: float = 0.3,
+    max_down: float | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """RANSAC the plane with most inliers among those facing the camera.
+    """RANSAC the plane with most inliers among those facing the camera (and, with ``max_down``,
+    facing up in the image).
 
     Parameters
     ----------
@@ -41,6 +43,11 @@ def fit_table_plane(
     min_facing_cos : float
         A hypothesis counts only if the cosine between its normal and the direction from the
         plane's seed point to the camera is at least this (rejects walls seen edge-on).
+    max_down : float, optional
+        A hypothesis counts only if its unit normal's component along the camera's y axis (down
+        the image) is at most this. A table seen from above faces up the image (negative y, 0
+        looking straight down); a wall behind it, facing a camera tilted down by e, has +sin(e):
+        an upright camera never takes the wall for the table, however much of the view it fills.
 
     Returns
     -------
@@ -65,9 +72,11 @@ def fit_table_plane(
     normals, offsets = _orient_towards_camera(normals, -np.einsum("ij,ij->i", normals, seeds))
     to_camera = -seeds / np.maximum(np.linalg.norm(seeds, axis=1, keepdims=True), 1e-9)
     facing = np.einsum("ij,ij->i", normals, to_camera) >= min_facing_cos
+    if max_down is not None:
+        facing &= normals[:, 1] <= max_down
     normals, offsets = normals[facing], offsets[facing]
     if len(normals) == 0:
-        raise ValueError("no plane hypothesis faces the camera")
+        raise ValueError("no plane hypothesis faces the camera" + ("" if max_down is None else " and up the image"))
     counts = np.zeros(len(normals), dtype=np.int64)
     for start in range(0, len(normals), 64):  # chunks keep the (hypotheses x points) block small
         stop = start + 64

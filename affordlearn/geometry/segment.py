@@ -313,6 +313,7 @@ def segment_object(
     plane_iterations: int = 200,
     plane_max_points: int = 6000,
     min_facing_cos: float = 0.3,
+    plane_max_down: float | None = None,
     table_surface: str = "quadratic",
     min_height_m: float = 0.01,
     max_height_m: float = 0.50,
@@ -382,7 +383,7 @@ def segment_object(
     else:
         try:
             plane, inliers = fit_table_plane(
-                xyz, plane_distance_m, plane_iterations, seed, plane_max_points, min_facing_cos
+                xyz, plane_distance_m, plane_iterations, seed, plane_max_points, min_facing_cos, plane_max_down
             )
         except ValueError as err:
             raise SegmentationError(f"no table plane: {err}") from None
@@ -474,12 +475,33 @@ def segment_object(
     starts = np.searchsorted(point_comp[index], np.arange(n_comp + 1))
     rejected = []
     for c in np.nonzero(seeded)[0]:
+        if counts[c] < min_cluster_points:  # a speck the opening left: not a candidate
+            seeded[c] = False
+            continue
         pts = index[starts[c]:starts[c + 1]]
         why = candidate_verdict(height[pts], uv_all[pts], xyz[pts, 2], reach, **(rest or {}))
-        if why is not None:
+        if why is None:
+            continue
+        # One image region may hold things apart in 3-D (an object in front of the wall): when
+        # it fails as a whole, each part of min_cluster_points or more is judged alone, and the
+        # region keeps the parts that pass.
+        part = voxel_clusters(xyz[pts], voxel_m, min_cluster_points)
+        kept = part < 0
+        verdicts = [(q, why if part.max() == 0 else
+                     candidate_verdict(height[pts[part == q]], uv_all[pts[part == q]], xyz[pts[part == q], 2],
+                                       reach, **(rest or {})))
+                    for q in range(int(part.max()) + 1)]
+        for q, why_q in verdicts:
+            if why_q is None:
+                kept |= part == q
+            else:
+                sel = pts[part == q]
+                extent = float(np.ptp(uv_all[sel], axis=0).max())
+                rejected.append(f"{len(sel)} points, {100 * extent:.0f} cm across: {why_q}")
+        if not kept[part >= 0].any():
             seeded[c] = False
-            extent = float(np.ptp(uv_all[pts], axis=0).max()) if len(pts) else 0.0
-            rejected.append(f"{int(counts[c])} px, {100 * extent:.0f} cm across: {why}")
+        else:
+            comp[rows[pts[~kept]], cols[pts[~kept]]] = 0
     if not seeded.any():
         raise SegmentationError(f"no object on the table ({len(rejected)} candidate(s) rejected: "
                                 + "; ".join(rejected) + ")")
@@ -725,6 +747,7 @@ def segment_given_mask(
     plane_iterations: int = 200,
     plane_max_points: int = 6000,
     min_facing_cos: float = 0.3,
+    plane_max_down: float | None = None,
     max_height_m: float = 0.50,
     ring_px: int = 40,
     min_points: int = 10,
@@ -764,7 +787,7 @@ def segment_given_mask(
     ring_xyz, _ = back_project(ring)
     try:
         plane, inliers = fit_table_plane(ring_xyz, plane_distance_m, plane_iterations, seed, plane_max_points,
-                                         min_facing_cos)
+                                         min_facing_cos, plane_max_down)
     except ValueError as err:
         raise SegmentationError(f"no table plane round the dataset mask: {err}") from None
     obj_xyz, obj_pix = back_project(given & valid)
@@ -774,4 +797,4 @@ def segment_given_mask(
     if len(obj_xyz) < min_points:
         raise SegmentationError(f"dataset mask has only {len(obj_xyz)} pixels with depth on or above the table")
     return ObjectSegment(obj_xyz, obj_pix, np.zeros(len(obj_xyz), bool), plane.astype(np.float64),
-                         np.where(given, 255, 0).astype(np.uint8), int(inliers.sum()))
+                         np.where(given, 255, 0).astype(np.uint8), int(inliers.sum()), "the data set's mask")

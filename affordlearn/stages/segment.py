@@ -46,7 +46,8 @@ def segment_kwargs(scfg: DictConfig | dict, seed: int) -> dict[str, Any]:
     plane = plain["plane"]
     kwargs.update(
         plane_distance_m=plane["distance_m"], plane_iterations=plane["iterations"],
-        plane_max_points=plane["max_points"], min_facing_cos=plane["min_facing_cos"], seed=seed,
+        plane_max_points=plane["max_points"], min_facing_cos=plane["min_facing_cos"],
+        plane_max_down=plane["max_down"], seed=seed,
     )
     kwargs["rest"] = dict(plain["rest"])
     support = plain.get("support") or {"levels": 0}
@@ -136,6 +137,7 @@ def segment_capture(task: dict[str, Any]) -> dict[str, Any]:
             "box_long": round(float(sides[0]), 5), "box_mid": round(float(sides[1]), 5),
             "box_short": round(float(sides[2]), 5), "table_points": seg.n_table_points,
             "mask_source": "dataset" if given is not None else "plane",
+            "chosen": seg.chosen, "rejected": " | ".join(seg.rejected),
         },
         thumb=mask_thumbnail(rgb, seg.mask, f"{task['capture']} {100 * sides[0]:.0f} cm", task["thumb_width"]),
     )
@@ -217,6 +219,11 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
                  "flat-object evidence (dropout holes, colour contrast) placed on the table (points/*.npz `filled`)")
         log.info("segmented %d captures (%d skipped), median longest side %.3f m",
                  len(table), len(out.skipped), float(np.median(longest)))
+        limit = float(cfg.segment.warn_box_long_m)
+        long = [r["capture"] for r in table if r["box_long"] > limit]
+        if long:
+            log.warning("%d segmented box(es) longer than segment.warn_box_long_m=%g m (a wall or furniture, not an "
+                        "object? see contact_sheet.png): %s", len(long), limit, ", ".join(long))
 
     config = {"segment": cfg.segment, "seed": cfg.seed, **({"shard": shard} if shard is not None else {})}
     return artifacts.produce(cfg, "segment", config=config, inputs={"ingest": ingest}, build=build)

@@ -25,7 +25,7 @@ from affordlearn.synth.materials import (
 )
 from affordlearn.synth.noise import KinectParams, kinect_depth, shift_image
 
-OBJECT, TABLE, FLOOR, WALL = 0, 1, 2, 3
+OBJECT, TABLE, FLOOR, WALL, CLUTTER = 0, 1, 2, 3, 4  # CLUTTER: the first of render's extra meshes
 TABLE_PX_PER_M = 500.0
 
 
@@ -356,6 +356,7 @@ def _look(geom: _ObjectGeometry | None, view: View, gid, prim, points, table_tex
         lk.shin[on_table] = 30 if glossy else 6
     lk.albedo[gid == FLOOR] = view.floor_colour
     lk.albedo[gid == WALL] = view.wall_colour
+    lk.albedo[gid >= CLUTTER] = 0.35  # mid grey: a gripper's fingers, a second object
     if geom is None:
         return lk
     on_obj = np.flatnonzero(gid == OBJECT)
@@ -484,8 +485,11 @@ def _part_labels(geom: _ObjectGeometry | None, gid: np.ndarray, prim: np.ndarray
 
 
 def render(parts: list[Part] | None, view: View, intr: PinholeCamera, kinect: KinectParams | None = KinectParams(),
-           blur_sigma: float = 0.7, colour_noise: float = 0.012) -> dict:
+           blur_sigma: float = 0.7, colour_noise: float = 0.012, clutter: tuple = ()) -> dict:
     """Render one capture.
+
+    ``clutter``: further meshes (world frame) in the scene but not the object (off its masks): a
+    gripper held over the table, a second object, a board behind it.
 
     Returns
     -------
@@ -501,7 +505,7 @@ def render(parts: list[Part] | None, view: View, intr: PinholeCamera, kinect: Ki
     scene = o3d.t.geometry.RaycastingScene()
     geom = _ObjectGeometry(parts, view) if parts else None
     background = _background_meshes(view)
-    for m in ([geom.mesh] if geom else [M.box((1e-3, 1e-3, 1e-3), (0, 0, -100))]) + background:
+    for m in ([geom.mesh] if geom else [M.box((1e-3, 1e-3, 1e-3), (0, 0, -100))]) + background + list(clutter):
         scene.add_triangles(_tensor_mesh(m))
 
     # Shadows are cast by the object alone (a room wall far away must not darken the table).

@@ -5,6 +5,8 @@ plane:
   iterations: 200            # 3-point hypotheses (vectorised, seeded by `seed`)
   max_points: 6000           # hypotheses are scored on a seeded subsample
   min_facing_cos: 0.3        # the plane normal must face the camera (rejects walls seen edge-on)
+  max_down: 0.4              # ... and up the image: its camera-y component at most this (a wall behind the table
+                             # has +sin(tilt) for a camera tilted down; null: off, for a camera not upright)
 table_surface: quadratic     # quadratic | plane: heights above a fitted cloth surface, or the plane
 min_height_m: 0.01           # object seeds: points 1-50 cm above the table
 max_height_m: 0.50
@@ -39,6 +41,7 @@ support:                     # the plane directly under the object, not the larg
   min_area_m2: 0.03          # a support's flat top covers at least this (convex hull) ...
   max_tilt_deg: 15.0         # ... lies within this of the table's orientation ...
   min_fraction: 0.3          # ... and holds this share of the segment's points
+warn_box_long_m: 0.6         # the log names the captures whose segmented box is longer (a wall, not an object)
 mask_source: auto            # auto: the data set's mask where index.csv has one, else the plane | plane | dataset
 contact_sheet:
   columns: 10

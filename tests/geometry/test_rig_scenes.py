@@ -1,0 +1,127 @@
+"""Known answers from the project's renderer: the object on the table is found, not the wall behind
+the table, not a gripper held above it, not a second object at the edge of the view; a table with
+nothing on it is a skip with its reason, not a wall."""
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+from omegaconf import OmegaConf
+
+from affordlearn.geometry.segment import SegmentationError, segment_on_support
+from affordlearn.stages._common import CONF_DIR
+from affordlearn.stages.segment import segment_kwargs
+from affordlearn.synth import catalogue as C
+from affordlearn.synth import meshes as M
+from affordlearn.synth.noise import to_millimetres
+from affordlearn.synth.render import PinholeCamera, look_at, render, sample_view
+
+CAMERA = PinholeCamera(320, 240, 285.0, 285.0, 159.5, 119.5)  # a half-size Kinect: fast
+K = {"width": 320, "height": 240, "fx": 285.0, "fy": 285.0, "cx": 159.5, "cy": 119.5, "depth_scale": 1000.0,
+     "depth_max_m": 3.0}  # the whole wall in range: harder than a Kinect's 1.5 m
+KWARGS = segment_kwargs(OmegaConf.load(Path(CONF_DIR) / "segment" / "default.yaml"), seed=0)
+# (distance m, elevation deg): the corners and middle of 0.5-1.2 m x 30-90 degrees.
+VIEWS = [(0.5, 30.0), (1.2, 30.0), (0.8, 60.0), (0.5, 90.0), (1.2, 90.0)]
+TABLE_BEHIND_M = 0.25  # the table's far edge (and the wall) this far behind the object
+
+
+def mug():
+    inst = C.sample_instance("Mug", np.random.default_rng(3), material="plastic")
+    return inst, C.build_parts(inst)
+
+
+def scene_view(inst, distance, elevation_deg, *, wall: bool):
+    """The object at the origin seen along +x from ``distance`` at ``elevation_deg``; the table's far
+    edge ``TABLE_BEHIND_M`` behind it, and with ``wall`` a wall rising there from the floor."""
+    view = sample_view(inst, np.random.default_rng(11))
+    lo, hi = C.build_parts(inst)[0].mesh.bounds
+    el = np.deg2rad(elevation_deg)
+    target = np.array([0.0, 0.0, 0.04])
+    cam = target + distance * np.array([-np.cos(el), 0.0, np.sin(el)])
+    # Looking straight down, image "up" points away from the camera's side as at the other elevations.
+    rot = look_at(cam, target) if elevation_deg < 89 else look_at(cam + [-1e-3, 0, 0], target)
+    size = (1.4, 1.2)
+    return replace(
+        view, pose="upright", object_rotation=np.eye(3).tolist(), object_translation=[0.0, 0.0, 0.0],
+        camera_position=cam.tolist(), camera_rotation=rot.tolist(), table_size=list(size),
+        table_centre=[TABLE_BEHIND_M - size[0] / 2, 0.0], platform=[0.0, 0.0], misregistration=[2, 1],
+        wall_point=[TABLE_BEHIND_M + 0.01 if wall else 5.0, 0.0, 0.0], wall_normal=[-1.0, 0.0, 0.0],
+    )
+
+
+def fingers(height_m, side_m):
+    """A gripper's two fingers (2 x 1.5 x 6 cm, 5 cm apart) and its palm, the fingertips ``height_m``
+    above the table, ``side_m`` beside the object."""
+    parts = [M.box((0.02, 0.015, 0.06), (0.0, side_m + dy, height_m + 0.03)) for dy in (-0.025, 0.025)]
+    parts.append(M.box((0.04, 0.08, 0.02), (0.0, side_m, height_m + 0.07)))
+    return M.merge(parts)[0]
+
+
+def second_object(distance, elevation_deg):
+    """A 4 cm cube near the image's side edge at the object's depth."""
+    side = 0.85 * (CAMERA.width / 2) / CAMERA.fx * distance
+    return M.box((0.04, 0.04, 0.04), (0.0, side, 0.02))
+
+
+def capture(parts, view, clutter=()):
+    out = render(parts, view, CAMERA, clutter=tuple(clutter))
+    return to_millimetres(out["depth"]), out["rgb"], out["mask"]
+
+
+def true_normal(view):
+    """The table's unit normal in the camera frame (towards the camera)."""
+    return np.asarray(view.camera_rotation).T @ np.array([0.0, 0.0, 1.0])
+
+
+def iou(a, b):
+    a, b = a > 0, b > 0
+    return (a & b).sum() / max((a | b).sum(), 1)
+
+
+@pytest.fixture(scope="module")
+def object_scenes():
+    inst, parts = mug()
+    scenes = []
+    for distance, elevation in VIEWS:
+        view = scene_view(inst, distance, elevation, wall=True)
+        clutter = [fingers(0.05 + 0.05 * (len(scenes) % 3), 0.16), second_object(distance, elevation)]
+        scenes.append(((distance, elevation), view, capture(parts, view, clutter)))
+    return scenes
+
+
+def test_the_object_is_found_in_every_view_not_the_wall_gripper_or_edge_object(object_scenes):
+    for (distance, elevation), view, (depth, rgb, truth) in object_scenes:
+        seg = segment_on_support(depth, K, rgb=rgb, **KWARGS)
+        where = f"{distance} m, {elevation} deg"
+        assert abs(seg.plane[:3] @ true_normal(view)) > 0.995, f"{where}: the plane is not the table"
+        assert iou(seg.mask, truth) > 0.6, f"{where}: mask IoU {iou(seg.mask, truth):.2f}; chosen {seg.chosen}"
+        assert seg.chosen, where
+
+
+def test_the_wall_and_the_gripper_are_rejected_with_their_reasons(object_scenes):
+    reasons = [r for _, _, (depth, rgb, _) in object_scenes[:3] for r in
+               segment_on_support(depth, K, rgb=rgb, **KWARGS).rejected]
+    assert any("beyond the table's edge" in r for r in reasons), reasons
+    assert any("above the table" in r for r in reasons), reasons
+
+
+@pytest.mark.parametrize("distance,elevation", [(0.8, 45.0), (1.2, 30.0)])
+def test_nothing_on_the_table_is_a_skip_with_its_reason_not_the_wall(distance, elevation):
+    inst, _ = mug()
+    view = scene_view(inst, distance, elevation, wall=True)
+    depth, rgb, _ = capture(None, view, [fingers(0.08, 0.1)])
+    with pytest.raises(SegmentationError, match="no object") as err:
+        segment_on_support(depth, K, rgb=rgb, **KWARGS)
+    assert "\n" not in str(err.value)
+
+
+def test_a_wall_filling_most_of_a_low_view_is_not_taken_for_the_table():
+    # At 30 degrees from 1.2 m the wall fills more of the image than the table; max_down keeps the
+    # plane the table's. With the wall allowed as a plane the RANSAC takes it.
+    inst, parts = mug()
+    view = scene_view(inst, 1.2, 30.0, wall=True)
+    depth, rgb, truth = capture(parts, view)
+    seg = segment_on_support(depth, K, rgb=rgb, **KWARGS)
+    assert abs(seg.plane[:3] @ true_normal(view)) > 0.995
+    assert iou(seg.mask, truth) > 0.6
