@@ -12,6 +12,7 @@ import pytest
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared"
 DOA = SHARED / "data" / "doa-rgbd"
+CORNELL = SHARED / "data" / "cornell-rgbd"
 TRASHNET = SHARED / "data" / "materials-trashnet"
 SHARED_MODEL = SHARED / "models" / "mobilenetv2-12-int8.onnx"
 

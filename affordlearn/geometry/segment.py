@@ -30,8 +30,6 @@ from typing import Mapping
 
 import cv2
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 from affordlearn.geometry.backproject import valid_depth_m
 from affordlearn.geometry.cluster import object_inliers, voxel_clusters
@@ -266,24 +264,53 @@ def table_reach(table_uv: np.ndarray) -> np.ndarray:
     return np.maximum(reach, np.maximum(np.roll(reach, 1), np.roll(reach, -1)))
 
 
+def feet_seen(xyz: np.ndarray, height: np.ndarray, plane: np.ndarray, z: np.ndarray,
+              intrinsics: Mapping[str, float], tolerance: float = 0.02) -> float:
+    """Share of the points whose foot (the table straight under them) the camera sees: the depth at
+    the foot's pixel within ``tolerance`` (relative) of the foot's. High under a thing held above
+    the table seen from the side; a resting object hides most of its own footprint (a ball or a
+    lying bottle only the part its upper half overhangs, about half)."""
+    if len(xyz) == 0:
+        return 0.0
+    k = intrinsics
+    xyz = xyz[:: max(1, len(xyz) // 2000)].astype(np.float64)  # a regular subsample: a share needs no more
+    height = height[:: max(1, len(height) // 2000)][: len(xyz)].astype(np.float64)
+    feet = xyz - height[:, None] * np.asarray(plane[:3], np.float64)
+    zf = feet[:, 2]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        col = np.rint(k["fx"] * feet[:, 0] / zf + k["cx"])
+        row = np.rint(k["fy"] * feet[:, 1] / zf + k["cy"])
+    inside = (zf > 0) & (col >= 0) & (col < z.shape[1]) & (row >= 0) & (row < z.shape[0])
+    r, c = row[inside].astype(np.int64), col[inside].astype(np.int64)
+    with np.errstate(invalid="ignore"):
+        seen = np.abs(z[r, c] - zf[inside]) <= tolerance * zf[inside]
+    return float(seen.sum()) / len(xyz)
+
+
 def candidate_verdict(
     height: np.ndarray,
     uv: np.ndarray,
     z: np.ndarray,
     reach: np.ndarray,
+    feet_share: float = 1.0,
     *,
     quantile: float = 0.05,
     max_gap_m: float = 0.02,
     base_band_m: float = 0.02,
     beyond_margin_m: float = 0.03,
     min_over_share: float = 0.5,
+    min_feet_seen: float = 0.9,
 ) -> str | None:
     """Why a candidate (its measured points: ``height`` above the table surface, ``uv`` in the table
     frame, camera depth ``z``) is not an object on the table, or None when it is one.
 
-    It rests on the table when its lowest points (the ``quantile`` of its heights: a few flying
-    pixels do not count) are at most ``max_gap_m`` above the surface, a gap that grows as the
-    depth noise does, with the square of the distance beyond 1 m. Its base (the points within
+    It is held above the table when its lowest points (the ``quantile`` of its heights: a few
+    flying pixels do not count) are more than ``max_gap_m`` above the surface (a gap that grows as
+    the depth noise does, with the square of the distance beyond 1 m) and the table under at least
+    ``min_feet_seen`` of its points is in view (``feet_share``, :func:`feet_seen`): a ball or a
+    lying bottle shows only its upper half, but hides the table under part of itself. Looking
+    straight down, a held thing hides the table under it too, and only the other tests and the
+    choice can leave it out. Its base (the points within
     ``base_band_m`` of its lowest) stands over the table when, for at least ``min_over_share`` of
     them, the table ``reach`` at their bearing lies at least ``beyond_margin_m`` farther from the
     camera: the table goes on behind an object on it, not behind a wall at its far edge, and not
@@ -294,8 +321,8 @@ def candidate_verdict(
     low = float(np.quantile(height, quantile))
     z_low = float(np.median(z[height <= low + base_band_m]))
     gap = max_gap_m * max(1.0, z_low**2)
-    if low > gap:
-        return f"held {100 * low:.0f} cm above the table (a gripper, a hand)"
+    if low > gap and feet_share >= min_feet_seen:
+        return f"held {100 * low:.0f} cm above the table, which is seen under it (a gripper, a hand)"
     base = height <= low + base_band_m
     bins, r = _bearing_bins(uv[base])
     over = float(np.mean(r + beyond_margin_m <= reach[bins]))
@@ -338,7 +365,6 @@ def segment_object(
     outlier_gap_m: float = 0.02,
     outlier_min_cluster_share: float = 0.02,
     rest: Mapping[str, float] | None = None,
-    join_m: float = 0.04,
     seed: int = 0,
     support: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> ObjectSegment:
@@ -479,7 +505,8 @@ def segment_object(
             seeded[c] = False
             continue
         pts = index[starts[c]:starts[c + 1]]
-        why = candidate_verdict(height[pts], uv_all[pts], xyz[pts, 2], reach, **(rest or {}))
+        why = candidate_verdict(height[pts], uv_all[pts], xyz[pts, 2], reach,
+                                  feet_seen(xyz[pts], height[pts], plane, z, k), **(rest or {}))
         if why is None:
             continue
         # One image region may hold things apart in 3-D (an object in front of the wall): when
@@ -489,7 +516,7 @@ def segment_object(
         kept = part < 0
         verdicts = [(q, why if part.max() == 0 else
                      candidate_verdict(height[pts[part == q]], uv_all[pts[part == q]], xyz[pts[part == q], 2],
-                                       reach, **(rest or {})))
+                                       reach, feet_seen(xyz[pts[part == q]], height[pts[part == q]], plane, z, k), **(rest or {})))
                     for q in range(int(part.max()) + 1)]
         for q, why_q in verdicts:
             if why_q is None:
@@ -505,39 +532,22 @@ def segment_object(
     if not seeded.any():
         raise SegmentationError(f"no object on the table ({len(rejected)} candidate(s) rejected: "
                                 + "; ".join(rejected) + ")")
-    # One object may fall apart into candidates (a thin frame, dark parts without depth): those
-    # within join_m of each other on the table are one object.
     rr, cc = np.nonzero(seeded[comp])
     lab_ = comp[rr, cc]
-    point_of = np.full(shape, -1, np.int64)
-    point_of[rows, cols] = np.arange(len(rows))
-    pt = point_of[rr, cc]
-    measured_here = pt >= 0
-    measured_here[measured_here] = height[pt[measured_here]] <= max_height_m
-    uv = np.empty((len(rr), 2), np.float32)
-    uv[measured_here] = uv_all[pt[measured_here]]
-    ray = rays_to_surface(rr[~measured_here], cc[~measured_here], k, plane, np.zeros(1))
-    uv[~measured_here] = np.clip(np.nan_to_num(ray @ frame[:2].T, nan=10.0), -10.0, 10.0)  # a ray past the table: far off
-    group = join_candidates(lab_, uv, n_comp, join_m)
-    size = np.bincount(group, minlength=n_comp).astype(np.float64)
+    size = np.bincount(lab_, minlength=n_comp).astype(np.float64)
     with np.errstate(invalid="ignore", divide="ignore"):
-        mean_r = np.bincount(group, weights=rr, minlength=n_comp) / size
-        mean_c = np.bincount(group, weights=cc, minlength=n_comp) / size
-    present = size > 0
-    # Nearest the centre among the large objects: a stray hole or cloth fold near the
+        mean_r = np.bincount(lab_, weights=rr, minlength=n_comp) / size
+        mean_c = np.bincount(lab_, weights=cc, minlength=n_comp) / size
+    # Nearest the centre among the large candidates left: a stray hole or cloth fold near the
     # centre must not win over the object beside it.
-    large = present & (size >= min_relative_area * size.max())
+    large = seeded & (size >= min_relative_area * size.max())
     dist = np.where(large, np.hypot(mean_r - centre[0], mean_c - centre[1]), np.inf)
     chosen = int(np.argmin(dist))
-    n_large, n_small = int(large.sum()), int(present.sum() - large.sum())
-    parts = int(len(np.unique(lab_[group == chosen])))
-    why_chosen = ("the only object on the table" if n_large + n_small == 1 else
-                  f"nearest the image centre of {n_large} object(s) at least {min_relative_area:g} of the "
+    n_large, n_small = int(large.sum()), int(seeded.sum() - large.sum())
+    why_chosen = ("the only candidate on the table" if n_large + n_small == 1 else
+                  f"nearest the image centre of {n_large} candidates at least {min_relative_area:g} of the "
                   f"largest's area ({n_small} smaller left out)")
-    if parts > 1:
-        why_chosen += f"; {parts} candidates within {100 * join_m:g} cm of each other joined"
-    region = np.zeros(shape, dtype=bool)
-    region[rr[group == chosen], cc[group == chosen]] = True
+    region = comp == chosen
 
     # Measured points: the region's valid pixels above the growth height; flat evidence
     # without such a height is placed on the table surface.
@@ -564,21 +574,6 @@ def segment_object(
     mask = fill_enclosed(close_mask(mask, mask_close_px))
     return ObjectSegment(obj_xyz, obj_pix, filled, plane.astype(np.float64), mask, int(inliers.sum()),
                          why_chosen, tuple(rejected))
-
-
-def join_candidates(label: np.ndarray, uv: np.ndarray, n_labels: int, join_m: float) -> np.ndarray:
-    """Object of every candidate pixel (``label``: its candidate, ``uv``: where it lies on the table
-    plane): candidates whose pixels come within about ``join_m`` of each other (touching cells of
-    that size) are one object, numbered by its smallest candidate label."""
-    if len(label) == 0:
-        return label
-    cell = voxel_clusters(np.column_stack([uv, np.zeros(len(uv))]), join_m)
-    n_cells = int(cell.max()) + 1
-    graph = coo_matrix((np.ones(len(label), np.int8), (label, n_labels + cell)), shape=(n_labels + n_cells,) * 2)
-    _, joined = connected_components(graph, directed=False)
-    first = np.full(joined.max() + 1, n_labels, np.int64)
-    np.minimum.at(first, joined[label], label)
-    return first[joined[label]]
 
 
 def _table_points(rows: np.ndarray, cols: np.ndarray, inliers: np.ndarray, shape: tuple[int, int]) -> np.ndarray:

@@ -34,7 +34,7 @@ _SEGMENT_KEYS = (
     "depth_max_m", "table_surface", "min_height_m", "max_height_m", "grow_height_m", "voxel_m",
     "min_cluster_points", "fill_dropout", "min_hole_px", "hole_ring_px", "hole_min_table_fraction",
     "hole_min_radius_px", "shadow_baseline_m",
-    "colour_contrast", "colour_sigma", "table_erode_px", "registration_px", "join_m", "min_relative_area",
+    "colour_contrast", "colour_sigma", "table_erode_px", "registration_px", "min_relative_area",
     "mask_close_px", "outlier_voxel_m", "outlier_min_neighbours", "outlier_gap_m", "outlier_min_cluster_share",
 )
 

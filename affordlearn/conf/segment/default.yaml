@@ -25,12 +25,12 @@ table_erode_px: 10           # colour evidence only this far inside the table's 
 registration_px: 10          # ... and not within this of a tall object (colour-depth misregistration)
 rest:                        # an object rests on the table and stands over it; other candidates are rejected (segments.csv `rejected`)
   quantile: 0.01             # its lowest points: this quantile of its heights above the table surface ...
-  max_gap_m: 0.03            # ... at most this above it (times (z / 1 m)^2 beyond 1 m, as depth noise grows): else held above it (a gripper)
+  max_gap_m: 0.03            # ... at most this above it (times (z / 1 m)^2 beyond 1 m, as depth noise grows), or else
+  min_feet_seen: 0.9         # ... the table under less than this share of its points in view: else held above it (a gripper)
   base_band_m: 0.02          # its base: its points within this of its lowest ...
   beyond_margin_m: 0.03      # ... where the table reaches at least this much farther from the camera, at the same bearing ...
   min_over_share: 0.5        # ... for at least this share of them: else beyond the table's edge (a wall, a board, furniture)
-join_m: 0.04                 # candidates left within this of each other on the table are one object (a thin frame's parts)
-min_relative_area: 0.25      # objects left below this fraction of the largest are not chosen
+min_relative_area: 0.25      # candidates left below this fraction of the largest are not chosen
 mask_close_px: 5             # closing of the mask (fills depth pinholes)
 outlier_voxel_m: 0.01        # object points with fewer than outlier_min_neighbours others in the 27 voxels
 outlier_min_neighbours: 8    # ... of this edge around theirs are isolated (flying pixels at depth edges): dropped
