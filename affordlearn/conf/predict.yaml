@@ -7,6 +7,11 @@ defaults:
   - override hydra/hydra_logging: none
 
 model: null              # train artifact: its key or folder (null = latest complete train artifact)
+segment:                 # the new captures' rig, over the model's segment config (null: the model's; keys as in
+  depth_min_m: null      # conf/segment/default.yaml, which documents them): working depth range, projector
+  depth_max_m: null      # baseline, colour-depth registration. Intrinsics and depth scale: ingest.intrinsics
+  shadow_baseline_m: null
+  registration_px: null
 threshold: 0.5           # an affordance is predicted when its mean kNN vote share reaches this
 lmca_score: vote         # vote: each split's k-NN vote share (the paper's classifier); soft: every training capture
                          # votes with exp(-d^2) in the split's learnt space, the classes' weights averaged over their

@@ -9,6 +9,11 @@ defaults:
   - override hydra/hydra_logging: none
 
 captures: null           # folder of labelled captures (SPEC section 3 layout, labels.csv required)
+segment:                 # the new captures' rig, over the model's segment config (null: the model's; keys as in
+  depth_min_m: null      # conf/segment/default.yaml, which documents them): working depth range, projector
+  depth_max_m: null      # baseline, colour-depth registration. Intrinsics and depth scale: ingest.intrinsics
+  shadow_baseline_m: null
+  registration_px: null
 threshold: 0.5           # LMCA-R and kNN call a capture positive when the mean vote share reaches this
 domain_shift_folds: 5    # object-grouped folds of the synthetic-vs-real diagnostic per feature group
 domain_shift_layouts: 8  # fold layouts it is measured on (the first deterministic, the rest seeded): domain_shift.csv

@@ -38,10 +38,10 @@ def check_intrinsics(intrinsics: Mapping[str, float], source: str = "intrinsics"
     return out
 
 
-def valid_depth_m(depth: np.ndarray, depth_scale: float, depth_max_m: float) -> np.ndarray:
-    """Depth in metres as float32, NaN where missing (0, beyond ``depth_max_m``)."""
+def valid_depth_m(depth: np.ndarray, depth_scale: float, depth_max_m: float, depth_min_m: float = 0.0) -> np.ndarray:
+    """Depth in metres as float32, NaN where missing (0, beyond ``depth_max_m``, nearer than ``depth_min_m``)."""
     z = depth.astype(np.float32) / np.float32(depth_scale)
-    z[(depth == 0) | (z > depth_max_m)] = np.nan
+    z[(depth == 0) | (z > depth_max_m) | (z < depth_min_m)] = np.nan
     return z
 
 

@@ -336,6 +336,7 @@ def segment_object(
     intrinsics: Mapping[str, float],
     *,
     depth_max_m: float | None = None,
+    depth_min_m: float = 0.0,
     plane_distance_m: float = 0.01,
     plane_iterations: int = 200,
     plane_max_points: int = 6000,
@@ -390,11 +391,11 @@ def segment_object(
     """
     k = intrinsics
     zmax = float(k["depth_max_m"] if depth_max_m is None else depth_max_m)
-    z = valid_depth_m(depth, float(k["depth_scale"]), zmax)
+    z = valid_depth_m(depth, float(k["depth_scale"]), zmax, depth_min_m)
     valid = np.isfinite(z)
     n_valid = int(valid.sum())
     if n_valid == 0:
-        raise SegmentationError("depth image has no valid reading (all 0 or beyond depth_max_m)")
+        raise SegmentationError("depth image has no valid reading (all 0 or outside depth_min_m-depth_max_m)")
     if n_valid < 100:
         raise SegmentationError(f"only {n_valid} valid depth readings, too few for a table plane")
     rows, cols = np.nonzero(valid)
@@ -738,6 +739,7 @@ def segment_given_mask(
     given: np.ndarray,
     *,
     depth_max_m: float | None = None,
+    depth_min_m: float = 0.0,
     plane_distance_m: float = 0.01,
     plane_iterations: int = 200,
     plane_max_points: int = 6000,
@@ -762,7 +764,7 @@ def segment_given_mask(
     if given.shape != depth.shape:
         raise SegmentationError(f"dataset mask is {given.shape[1]}x{given.shape[0]}, depth {depth.shape[1]}x{depth.shape[0]}")
     zmax = float(k["depth_max_m"] if depth_max_m is None else depth_max_m)
-    z = valid_depth_m(depth, float(k["depth_scale"]), zmax)
+    z = valid_depth_m(depth, float(k["depth_scale"]), zmax, depth_min_m)
     valid = np.isfinite(z)
     mask_u8 = given.astype(np.uint8)
     near = cv2.dilate(mask_u8, _disk(2 * ring_px + 1)) > 0

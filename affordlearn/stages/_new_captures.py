@@ -43,6 +43,12 @@ def trained_features(cfg: DictConfig, train: artifacts.Artifact) -> artifacts.Ar
     return artifacts.load(outputs_root, "features", features.key)
 
 
+def rig_overrides(cfg: DictConfig) -> dict:
+    """The ``segment`` keys the command sets for the new captures' rig (null: the model's)."""
+    keys = OmegaConf.to_container(cfg.segment, resolve=True) if "segment" in cfg else {}
+    return {key: value for key, value in keys.items() if value is not None}
+
+
 def extract_config(cfg: DictConfig, features: artifacts.Artifact) -> DictConfig:
     """The extract config that featurises new captures exactly as the training captures were."""
     from hydra import compose, initialize_config_dir
@@ -70,8 +76,9 @@ def extract_config(cfg: DictConfig, features: artifacts.Artifact) -> DictConfig:
             ext.features = OmegaConf.merge(ext.features, OmegaConf.create(features.config["features"]))
         if seg_key:
             seg = artifacts.load(cfg.get("outputs_root", "outputs"), "segment", seg_key)
-            if "segment" in seg.config:
-                ext.segment = OmegaConf.create(seg.config["segment"])
+            if "segment" in seg.config:  # over today's defaults, as features
+                ext.segment = OmegaConf.merge(ext.segment, OmegaConf.create(seg.config["segment"]))
+        ext.segment = OmegaConf.merge(ext.segment, rig_overrides(cfg))  # the new rig's own keys win
         ext.features.reuse_models_from = features.key
         ext.purpose = "predict"  # never the "latest" ingest/segment/features of a later stage
     return ext

@@ -31,7 +31,9 @@ from affordlearn import artifacts, files
 from affordlearn.errors import AffordlearnError
 from affordlearn.evaluation.protocol import LMCA_SCORES
 from affordlearn.stages._common import hydra_stage
-from affordlearn.stages._new_captures import aligned, check_align, extract_config, predict_affordances, trained_features
+from affordlearn.stages._new_captures import (
+    aligned, check_align, extract_config, predict_affordances, rig_overrides, trained_features,
+)
 
 log = logging.getLogger("affordlearn.predict")
 
@@ -104,6 +106,8 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
                 else "soft vote share (every training capture votes with exp(-d^2), class-balanced)")
         out.note("method", f"mean over trained splits of the {vote} in each split's LMCA-R space; "
                  f"predicted when >= {threshold}")
+        if rig_overrides(cfg):
+            out.note("segment_overrides", rig_overrides(cfg))
         if align != "none":
             out.note("align", f"{align}: every column of the new captures' features moved to the training captures' "
                      "mean and standard deviation (no labels used) before any model saw them")

@@ -31,7 +31,7 @@ log = logging.getLogger("affordlearn.segment")
 
 #: segment_object keyword arguments taken from the `segment` config group.
 _SEGMENT_KEYS = (
-    "depth_max_m", "table_surface", "min_height_m", "max_height_m", "grow_height_m", "voxel_m",
+    "depth_min_m", "depth_max_m", "table_surface", "min_height_m", "max_height_m", "grow_height_m", "voxel_m",
     "min_cluster_points", "fill_dropout", "min_hole_px", "hole_ring_px", "hole_min_table_fraction",
     "hole_min_radius_px", "shadow_baseline_m",
     "colour_contrast", "colour_sigma", "table_erode_px", "registration_px", "min_relative_area",

@@ -205,3 +205,29 @@ def test_predict_takes_the_ingest_options_extract_takes(trained, tmp_path, tiny_
     code, err = run_cli(capsys, "predict", f"outputs_root={outputs}", "model=nope", f"captures={tiny_dataset}",
                         "ingest=umd", "ingest.index_file=captures.csv")
     assert_one_line(code, err, "affordlearn predict: error:", "no complete train artifact with key nope")
+
+
+def test_extract_config_takes_the_new_rigs_segment_keys_over_the_models(trained, tmp_path, capsys):
+    import types
+
+    from tests.test_config_check import assert_one_line, run_cli
+
+    outputs, features, _ = trained
+    model_segment = OmegaConf.to_container(fakes.compose("extract", outputs, []).segment, resolve=True)
+    model_segment.update(shadow_baseline_m=0.05, min_height_m=0.02)  # the model's own settings
+    model_segment.pop("rest")  # made before segment.rest existed: today's default fills it in
+    seg = artifacts.produce({"outputs_root": str(outputs)}, "segment", config={"segment": model_segment},
+                            build=lambda out: None)
+    made = types.SimpleNamespace(config=features.config, key=features.key,
+                                 manifest={**features.manifest, "inputs": {"segment": {"key": seg.key}}})
+    plain = extract_config(fakes.compose("predict", outputs, [f"captures={tmp_path}"]), made)
+    assert plain.segment.shadow_baseline_m == 0.05 and plain.segment.min_height_m == 0.02
+    assert plain.segment.rest.max_gap_m == 0.03
+    rig = fakes.compose("predict", outputs, [f"captures={tmp_path}", "segment.shadow_baseline_m=0",
+                                             "segment.registration_px=0", "segment.depth_max_m=2.5"])
+    ext = extract_config(rig, made)
+    assert ext.segment.shadow_baseline_m == 0 and ext.segment.registration_px == 0 and ext.segment.depth_max_m == 2.5
+    assert ext.segment.min_height_m == 0.02  # not a rig key: the model's
+    # a key that is not a rig's is refused on the command line, in one line
+    code, err = run_cli(capsys, "predict", f"outputs_root={outputs}", f"captures={tmp_path}", "segment.min_height_m=0.03")
+    assert_one_line(code, err, "affordlearn predict: error:", "segment.min_height_m")

@@ -1,4 +1,7 @@
 # segment-plane: table plane, the object above it, its cloud and mask (SPEC section 4).
+# The rig (predict and transfer take these for new captures too; intrinsics and depth scale are
+# ingest.intrinsics): the working depth range, the projector baseline, the colour-depth registration.
+depth_min_m: 0.0             # readings nearer are missing (a wrist camera's own gripper)
 depth_max_m: null            # readings beyond it are missing; null = intrinsics.json's depth_max_m
 plane:
   distance_m: 0.01           # RANSAC inlier distance
@@ -18,11 +21,11 @@ min_hole_px: 150             # ... when at least this large (also the minimum co
 hole_ring_px: 3
 hole_min_table_fraction: 0.75  # ... and the table surrounds it (else: a hole in the object, e.g. glass)
 hole_min_radius_px: 6.0      # holes in the object this thick join its mask
-shadow_baseline_m: 0.075     # projector-camera baseline: missing runs it explains are shadow, not object (0: off)
+shadow_baseline_m: 0.075     # projector-camera baseline (rig): missing runs it explains are shadow, not object (0: off)
 colour_contrast: true        # pixels whose colour stands out from the table's count as a flat object
 colour_sigma: 10.0           # ... beyond this many table standard deviations (Mahalanobis, CIELab)
 table_erode_px: 10           # colour evidence only this far inside the table's edge
-registration_px: 10          # ... and not within this of a tall object (colour-depth misregistration)
+registration_px: 10          # ... and not within this of a tall object (the rig's colour-depth misregistration; 0: registered)
 rest:                        # an object rests on the table and stands over it; other candidates are rejected (segments.csv `rejected`)
   quantile: 0.01             # its lowest points: this quantile of its heights above the table surface ...
   max_gap_m: 0.03            # ... at most this above it (times (z / 1 m)^2 beyond 1 m, as depth noise grows), or else
