@@ -125,3 +125,32 @@ def test_a_wall_filling_most_of_a_low_view_is_not_taken_for_the_table():
     seg = segment_on_support(depth, K, rgb=rgb, **KWARGS)
     assert abs(seg.plane[:3] @ true_normal(view)) > 0.995
     assert iou(seg.mask, truth) > 0.6
+
+
+def test_candidate_verdict_known_answers():
+    from affordlearn.geometry.segment import candidate_verdict, table_reach
+
+    # A table 0.3-1.0 m from the camera's foot over bearings -30..30 degrees.
+    r, theta = np.meshgrid(np.linspace(0.3, 1.0, 71), np.deg2rad(np.linspace(-30, 30, 121)))
+    table = np.column_stack([(r * np.cos(theta)).ravel(), (r * np.sin(theta)).ravel()])
+    reach = table_reach(table)
+    rest = KWARGS["rest"]  # the YAML's: lowest 1 %, a 3 cm gap, 90 % of the feet seen
+    n = 200
+    rng = np.random.default_rng(0)
+    height = np.linspace(0.004, 0.10, n)
+    z = np.full(n, 0.9)
+
+    def at(radius):  # a 6 cm blob round (radius, 0) on the table plane
+        return np.column_stack([radius + rng.uniform(-0.03, 0.03, n), rng.uniform(-0.03, 0.03, n)])
+
+    assert candidate_verdict(height, at(0.6), z, reach, **rest) is None  # on the table, the table behind it
+    assert "beyond the table's edge" in candidate_verdict(height, at(1.0), z, reach, **rest)  # at the far edge: a wall
+    assert "beyond the table's edge" in candidate_verdict(height, at(0.6) + [0, 0.5], z, reach, **rest)  # off its side
+    held = height + 0.065  # its lowest points 7 cm up
+    assert "held 7 cm above the table" in candidate_verdict(held, at(0.6), z, reach, feet_share=1.0, **rest)
+    # ... unless it hides the table under it, as a ball's upper half does
+    assert candidate_verdict(held, at(0.6), z, reach, feet_share=0.6, **rest) is None
+    # the gap grows with the depth noise beyond 1 m: 2.5 cm up is resting at 1.4 m, not at 0.9 m
+    low = height + 0.035
+    assert candidate_verdict(low, at(0.6), z, reach, **rest) is not None
+    assert candidate_verdict(low, at(0.6), np.full(n, 1.4), reach, **rest) is None

@@ -70,6 +70,16 @@ def test_writes_cloud_mask_plane_per_capture_and_skips_bad_ones(segmented):
     assert "Blank001" in skipped  # all depth missing: ingest or segment gives the reason
     assert all("\n" not in r for r in skipped.values())
     assert (seg.path / "contact_sheet.png").is_file()
+    assert all(rows[name]["chosen"] for name in rows)  # why the object was chosen
+
+
+def test_the_log_names_the_captures_whose_box_is_longer_than_the_warning_size(segmented):
+    cfg, _, _ = segmented
+    cfg = cfg.copy()
+    cfg.segment.warn_box_long_m = 0.14  # the boxes are 15 cm long, the cylinders 12 cm
+    log = (segment.run(cfg).path / "segment.log").read_text()
+    warning = next(line for line in log.splitlines() if "warn_box_long_m" in line)
+    assert "Box001" in warning and "Box002" in warning and "Cyl001" not in warning
 
 
 def test_rerun_reuses_the_artifact(segmented):
