@@ -546,7 +546,7 @@ def segment_object(
     chosen = int(np.argmin(dist))
     n_large, n_small = int(large.sum()), int(seeded.sum() - large.sum())
     why_chosen = ("the only candidate on the table" if n_large + n_small == 1 else
-                  f"nearest the image centre of {n_large} candidates at least {min_relative_area:g} of the "
+                  f"nearest the image centre of {n_large} candidate(s) at least {min_relative_area:g} of the "
                   f"largest's area ({n_small} smaller left out)")
     region = comp == chosen
 
