@@ -300,6 +300,7 @@ def candidate_verdict(
     beyond_margin_m: float = 0.03,
     min_over_share: float = 0.5,
     min_feet_seen: float = 0.9,
+    min_wall_m: float = 0.5,
 ) -> str | None:
     """Why a candidate (its measured points: ``height`` above the table surface, ``uv`` in the table
     frame, camera depth ``z``) is not an object on the table, or None when it is one.
@@ -314,7 +315,9 @@ def candidate_verdict(
     ``base_band_m`` of its lowest) stands over the table when, for at least ``min_over_share`` of
     them, the table ``reach`` at their bearing lies at least ``beyond_margin_m`` farther from the
     camera: the table goes on behind an object on it, not behind a wall at its far edge, and not
-    beside furniture off its side.
+    beside furniture off its side. A candidate narrower than ``min_wall_m`` (its widest extent on
+    the table plane) is not rejected so: a mug at the far edge of a small support hides the table
+    behind itself just as a wall's base does, but a wall or a board spans more than an object.
     """
     if len(height) == 0:
         return None  # flat evidence only (dropout holes, colour): found on the table itself
@@ -326,7 +329,7 @@ def candidate_verdict(
     base = height <= low + base_band_m
     bins, r = _bearing_bins(uv[base])
     over = float(np.mean(r + beyond_margin_m <= reach[bins]))
-    if over < min_over_share:
+    if over < min_over_share and float(np.ptp(uv, axis=0).max()) >= min_wall_m:
         return f"beyond the table's edge (the table reaches past {100 * over:.0f} % of its base: a wall, furniture)"
     return None
 
@@ -494,7 +497,11 @@ def segment_object(
     # Only candidates that rest on the table and stand over it are objects on it.
     frame = table_frame(plane)
     uv_all = xyz @ frame[:2].T.astype(np.float32)
-    reach = table_reach(uv_all[_table_points(rows, cols, inliers, shape)])
+    # The table: points on its fitted surface (a cloth domes off the plane by more than its inlier distance).
+    on_surface = np.abs(height) < plane_distance_m
+    if support is not None:
+        on_surface &= where[rows, cols]
+    reach = table_reach(uv_all[_table_points(rows, cols, on_surface, shape)])
     point_comp = comp[rows, cols]
     on = seeded[point_comp] & (height <= max_height_m)
     order = np.argsort(point_comp[on], kind="stable")
@@ -512,12 +519,14 @@ def segment_object(
             continue
         # One image region may hold things apart in 3-D (an object in front of the wall): when
         # it fails as a whole, each part of min_cluster_points or more is judged alone, and the
-        # region keeps the parts that pass.
+        # region keeps the parts that pass; a part of a failed region is not spared for being
+        # narrow (min_wall_m: the wall's own fragments).
         part = voxel_clusters(xyz[pts], voxel_m, min_cluster_points)
-        kept = part < 0
+        kept = np.zeros(len(pts), dtype=bool)  # specks between the parts go with the region's failure
         verdicts = [(q, why if part.max() == 0 else
                      candidate_verdict(height[pts[part == q]], uv_all[pts[part == q]], xyz[pts[part == q], 2],
-                                       reach, feet_seen(xyz[pts[part == q]], height[pts[part == q]], plane, z, k), **(rest or {})))
+                                       reach, feet_seen(xyz[pts[part == q]], height[pts[part == q]], plane, z, k),
+                                       **{**(rest or {}), "min_wall_m": 0.0}))
                     for q in range(int(part.max()) + 1)]
         for q, why_q in verdicts:
             if why_q is None:
@@ -526,7 +535,7 @@ def segment_object(
                 sel = pts[part == q]
                 extent = float(np.ptp(uv_all[sel], axis=0).max())
                 rejected.append(f"{len(sel)} points, {100 * extent:.0f} cm across: {why_q}")
-        if not kept[part >= 0].any():
+        if not kept.any():
             seeded[c] = False
         else:
             comp[rows[pts[~kept]], cols[pts[~kept]]] = 0

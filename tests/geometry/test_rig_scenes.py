@@ -140,12 +140,15 @@ def test_candidate_verdict_known_answers():
     height = np.linspace(0.004, 0.10, n)
     z = np.full(n, 0.9)
 
-    def at(radius):  # a 6 cm blob round (radius, 0) on the table plane
-        return np.column_stack([radius + rng.uniform(-0.03, 0.03, n), rng.uniform(-0.03, 0.03, n)])
+    def at(radius, across=0.06):  # a blob round (radius, 0) on the table plane, 6 cm deep, `across` wide
+        return np.column_stack([radius + rng.uniform(-0.03, 0.03, n), rng.uniform(-across / 2, across / 2, n)])
 
     assert candidate_verdict(height, at(0.6), z, reach, **rest) is None  # on the table, the table behind it
-    assert "beyond the table's edge" in candidate_verdict(height, at(1.0), z, reach, **rest)  # at the far edge: a wall
-    assert "beyond the table's edge" in candidate_verdict(height, at(0.6) + [0, 0.5], z, reach, **rest)  # off its side
+    wall = candidate_verdict(height, at(1.0, across=0.6), z, reach, **rest)  # 60 cm wide at the far edge
+    assert "beyond the table's edge" in wall
+    assert candidate_verdict(height, at(1.0), z, reach, **rest) is None  # 6 cm wide: a mug hiding the table behind it
+    off_side = at(0.6, across=0.6) + [0, 0.8]  # furniture off the table's side
+    assert "beyond the table's edge" in candidate_verdict(height, off_side, z, reach, **rest)
     held = height + 0.065  # its lowest points 7 cm up
     assert "held 7 cm above the table" in candidate_verdict(held, at(0.6), z, reach, feet_share=1.0, **rest)
     # ... unless it hides the table under it, as a ball's upper half does

@@ -32,7 +32,9 @@ rest:                        # an object rests on the table and stands over it; 
   min_feet_seen: 0.9         # ... the table under less than this share of its points in view: else held above it (a gripper)
   base_band_m: 0.02          # its base: its points within this of its lowest ...
   beyond_margin_m: 0.03      # ... where the table reaches at least this much farther from the camera, at the same bearing ...
-  min_over_share: 0.5        # ... for at least this share of them: else beyond the table's edge (a wall, a board, furniture)
+  min_over_share: 0.5        # ... for at least this share of them: else, when at least
+  min_wall_m: 0.5            # ... this wide, beyond the table's edge (a wall, a board, furniture; a narrower thing at
+                             # the far edge is an object hiding the table behind itself)
 min_relative_area: 0.25      # candidates left below this fraction of the largest are not chosen
 mask_close_px: 5             # closing of the mask (fills depth pinholes)
 outlier_voxel_m: 0.01        # object points with fewer than outlier_min_neighbours others in the 27 voxels
