@@ -116,15 +116,22 @@ def test_nothing_on_the_table_is_a_skip_with_its_reason_not_the_wall(distance, e
     assert "\n" not in str(err.value)
 
 
-def test_a_wall_filling_most_of_a_low_view_is_not_taken_for_the_table():
-    # At 30 degrees from 1.2 m the wall fills more of the image than the table; max_down keeps the
-    # plane the table's. With the wall allowed as a plane the RANSAC takes it.
-    inst, parts = mug()
-    view = scene_view(inst, 1.2, 30.0, wall=True)
-    depth, rgb, truth = capture(parts, view)
-    seg = segment_on_support(depth, K, rgb=rgb, **KWARGS)
-    assert abs(seg.plane[:3] @ true_normal(view)) > 0.995
-    assert iou(seg.mask, truth) > 0.6
+def test_a_wall_with_more_points_than_the_table_is_not_taken_for_it():
+    # A camera tilted 45 degrees down (world z up, camera y down the image): the table z = 0 seen
+    # 0.6 m below the camera, and a wall x = 1 behind it filling twice as much of the view.
+    from affordlearn.geometry.plane import fit_table_plane
+
+    rng = np.random.default_rng(0)
+    table = np.column_stack([rng.uniform(0.3, 1.0, 4000), rng.uniform(-0.4, 0.4, 4000), np.zeros(4000)])
+    wall = np.column_stack([np.ones(8000), rng.uniform(-0.6, 0.6, 8000), rng.uniform(0.0, 1.2, 8000)])
+    eye = np.array([0.0, 0.0, 0.6])
+    rot = look_at(eye, np.array([0.6, 0.0, 0.0]))  # camera -> world
+    cam = (np.vstack([table, wall]) - eye) @ rot
+    up = rot.T @ np.array([0.0, 0.0, 1.0])
+    plane, _ = fit_table_plane(cam, 0.01, 200, 0, 6000, 0.3, max_down=0.4)
+    assert abs(plane[:3] @ up) > 0.999  # the table
+    plane, _ = fit_table_plane(cam, 0.01, 200, 0, 6000, 0.3, max_down=None)
+    assert abs(plane[:3] @ up) < 0.1  # the wall, when the plane may face down the image
 
 
 def test_candidate_verdict_known_answers():
