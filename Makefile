@@ -7,8 +7,17 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 MODEL  := models/mobilenetv2-12-int8.onnx
 SHARED_MODEL := ../shared/models/mobilenetv2-12-int8.onnx
-# The labelled real sets the synthetic-to-real table is scored on, each when it exists (one report section each).
+# The labelled real sets the synthetic-to-real table is scored on, each when it exists (one report section each),
+# with its rig's settings: doa-rgbd's colour and depth are misregistered (the default margin), cornell-rgbd's
+# are registered (segment.registration_px=0).
 REAL_CAPTURES := ../shared/data/doa-rgbd ../shared/data/cornell-rgbd
+RIG_cornell-rgbd := segment.registration_px=0
+# $(call transfer_each,<extra overrides>): one transfer per labelled real set that exists, with its rig's settings.
+define transfer_each
+	@set -e; $(foreach real,$(REAL_CAPTURES),if [ -d $(real) ]; then \
+		$(BIN)/affordlearn transfer captures=$(real) $(RIG_$(notdir $(real))) $(1); \
+	else echo "no $(real): no synthetic-to-real table on it (affordlearn transfer captures=<labelled real folder>)"; fi;)
+endef
 export OMP_NUM_THREADS ?= 1
 export OPENBLAS_NUM_THREADS ?= 1
 export MKL_NUM_THREADS ?= 1
@@ -67,13 +76,7 @@ paper-tables: setup
 	$(BIN)/affordlearn select $(SEED_ARG)
 	$(BIN)/affordlearn associate $(SEED_ARG)
 	$(BIN)/affordlearn project $(SEED_ARG)
-	@set -e; for real in $(REAL_CAPTURES); do \
-		if [ -d $$real ]; then \
-			$(BIN)/affordlearn transfer captures=$$real $(SEED_ARG); \
-		else \
-			echo "no $$real: no synthetic-to-real table on it (affordlearn transfer captures=<labelled real folder>)"; \
-		fi; \
-	done
+	$(call transfer_each,$(SEED_ARG))
 	$(BIN)/affordlearn report $(SEED_ARG)
 	$(BIN)/affordlearn lock
 
@@ -85,13 +88,7 @@ seed-run:
 	$(BIN)/affordlearn extract seed=$(SEED) outputs_root=outputs/seeds/$(SEED)
 	$(BIN)/affordlearn train seed=$(SEED) outputs_root=outputs/seeds/$(SEED)
 	$(BIN)/affordlearn evaluate ablation=true seed=$(SEED) outputs_root=outputs/seeds/$(SEED)
-	@set -e; for real in $(REAL_CAPTURES); do \
-		if [ -d $$real ]; then \
-			$(BIN)/affordlearn transfer captures=$$real seed=$(SEED) outputs_root=outputs/seeds/$(SEED); \
-		else \
-			echo "no $$real: no synthetic-to-real table on it for seed $(SEED)"; \
-		fi; \
-	done
+	$(call transfer_each,seed=$(SEED) outputs_root=outputs/seeds/$(SEED))
 
 # The seed sweep (after paper-tables: its run is the first seed), then the report again with the spread,
 # locked (the lock then names the seeds artifact, and readme-tables writes its spread).

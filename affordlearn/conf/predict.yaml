@@ -16,3 +16,9 @@ method: lmca_shared      # lmca, knn, svm, cnn_svm or lmca_shared: the best on d
                          # method's threshold
 ingest:
   require_labels: false  # predict reads unlabelled captures (a labels.csv there is not used)
+segment:                 # the new captures' rig, over the model's segment config (null: the model's value; the keys
+                         # as conf/segment/default.yaml documents them). Intrinsics and depth scale: ingest.intrinsics
+  depth_min_m: null      # readings nearer are missing
+  depth_max_m: null      # readings beyond it are missing
+  shadow_baseline_m: null  # the depth camera's projector-camera baseline (m): missing runs it explains are shadow
+  registration_px: null  # how far colour and depth may be misregistered (px; 0: registered, as cornell-rgbd)

@@ -13,3 +13,9 @@ defaults:
 
 captures: null           # folder of labelled captures (docs/OWN_DATA.md layout, labels.csv required)
 methods: [lmca, knn, svm, cnn_svm, lmca_shared]   # the rows of the table (evaluation/methods.py), in this order
+segment:                 # the new captures' rig, over the model's segment config (null: the model's value; the keys
+                         # as conf/segment/default.yaml documents them). Intrinsics and depth scale: ingest.intrinsics
+  depth_min_m: null      # readings nearer are missing
+  depth_max_m: null      # readings beyond it are missing
+  shadow_baseline_m: null  # the depth camera's projector-camera baseline (m): missing runs it explains are shadow
+  registration_px: null  # how far colour and depth may be misregistered (px; 0: registered, as cornell-rgbd)

@@ -15,6 +15,12 @@ Real captures need two allowances beyond "points 1-50 cm above the plane" (SPEC 
 * Glass returns little depth: thick dropout holes touching the object join its mask (not its
   cloud), and so does whatever the mask encloses (a bowl's floor, a mug's inside). The mask is
   therefore a superset of the points' pixels.
+
+What is an object is a question of the table, not of one rig: a candidate must rest on the table
+(its lowest points within the depth noise of it) and stand over it (the table reaches beyond its
+base, seen from the camera). A wall or a board rising behind the table's far edge, furniture beyond
+it, and a gripper or a hand held above it fail one or the other (:func:`candidate_verdict`); the
+reasons are kept (``ObjectSegment.rejected``), and so is why the object was chosen among the rest.
 """
 
 from __future__ import annotations
@@ -52,6 +58,10 @@ class ObjectSegment:
         255 on the object's pixels (depth image size).
     n_table_points : int
         Inliers of the table plane (for diagnostics).
+    chosen : str
+        Why this candidate was chosen among those on the table.
+    rejected : tuple of str
+        Why each rejected candidate is not an object on the table.
     """
 
     xyz: np.ndarray
@@ -60,6 +70,8 @@ class ObjectSegment:
     plane: np.ndarray
     mask: np.ndarray
     n_table_points: int
+    chosen: str = ""
+    rejected: tuple = ()
 
 
 def _disk(size: int) -> np.ndarray:
@@ -231,15 +243,108 @@ def rays_to_surface(
     return ray * t[:, None]
 
 
+#: Bearing bins (round the camera's foot on the table plane) of :func:`table_reach`: half a degree.
+REACH_BINS = 720
+
+
+def _bearing_bins(uv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Bearing bin and distance of table-frame points from the camera's foot (the frame's origin)."""
+    theta = np.arctan2(uv[:, 1], uv[:, 0])
+    bins = ((theta + np.pi) / (2 * np.pi) * REACH_BINS).astype(np.int64) % REACH_BINS
+    return bins, np.hypot(uv[:, 0], uv[:, 1])
+
+
+def table_reach(table_uv: np.ndarray) -> np.ndarray:
+    """How far the table reaches from the camera's foot on its plane, per bearing bin (metres; -inf
+    where no table point lies). ``table_uv``: the table's points in :func:`table_frame` coordinates,
+    whose origin is the camera's foot. A bin the table's sampling missed takes its neighbours' reach."""
+    bins, r = _bearing_bins(table_uv)
+    reach = np.full(REACH_BINS, -np.inf)
+    np.maximum.at(reach, bins, r)
+    return np.maximum(reach, np.maximum(np.roll(reach, 1), np.roll(reach, -1)))
+
+
+def feet_seen(xyz: np.ndarray, height: np.ndarray, plane: np.ndarray, z: np.ndarray,
+              intrinsics: Mapping[str, float], tolerance: float = 0.02) -> float:
+    """Share of the points whose foot (the table straight under them) the camera sees: the depth at
+    the foot's pixel within ``tolerance`` (relative) of the foot's. High under a thing held above
+    the table seen from the side; a resting object hides most of its own footprint (a ball or a
+    lying bottle only the part its upper half overhangs, about half)."""
+    if len(xyz) == 0:
+        return 0.0
+    k = intrinsics
+    xyz = xyz[:: max(1, len(xyz) // 2000)].astype(np.float64)  # a regular subsample: a share needs no more
+    height = height[:: max(1, len(height) // 2000)][: len(xyz)].astype(np.float64)
+    feet = xyz - height[:, None] * np.asarray(plane[:3], np.float64)
+    zf = feet[:, 2]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        col = np.rint(k["fx"] * feet[:, 0] / zf + k["cx"])
+        row = np.rint(k["fy"] * feet[:, 1] / zf + k["cy"])
+    inside = (zf > 0) & (col >= 0) & (col < z.shape[1]) & (row >= 0) & (row < z.shape[0])
+    r, c = row[inside].astype(np.int64), col[inside].astype(np.int64)
+    with np.errstate(invalid="ignore"):
+        seen = np.abs(z[r, c] - zf[inside]) <= tolerance * zf[inside]
+    return float(seen.sum()) / len(xyz)
+
+
+def candidate_verdict(
+    height: np.ndarray,
+    uv: np.ndarray,
+    z: np.ndarray,
+    reach: np.ndarray,
+    feet_share: float = 1.0,
+    *,
+    quantile: float = 0.01,
+    max_gap_m: float = 0.03,
+    base_band_m: float = 0.02,
+    beyond_margin_m: float = 0.03,
+    min_over_share: float = 0.5,
+    min_feet_seen: float = 0.9,
+    min_wall_m: float = 0.5,
+) -> str | None:
+    """Why a candidate (its measured points: ``height`` above the table surface, ``uv`` in the table
+    frame, camera depth ``z``) is not an object on the table, or None when it is one.
+
+    It is held above the table when its lowest points (the ``quantile`` of its heights: a few
+    flying pixels do not count) are more than ``max_gap_m`` above the surface (a gap that grows as
+    the depth noise does, with the square of the distance beyond 1 m) and the table under at least
+    ``min_feet_seen`` of its points is in view (``feet_share``, :func:`feet_seen`): a ball or a
+    lying bottle shows only its upper half, but hides the table under part of itself. Looking
+    straight down, a held thing hides the table under it too, and only the other tests and the
+    choice can leave it out. Its base (the points within
+    ``base_band_m`` of its lowest) stands over the table when, for at least ``min_over_share`` of
+    them, the table ``reach`` at their bearing lies at least ``beyond_margin_m`` farther from the
+    camera: the table goes on behind an object on it, not behind a wall at its far edge, and not
+    beside furniture off its side. A candidate narrower than ``min_wall_m`` (its widest extent on
+    the table plane) is not rejected so: a mug at the far edge of a small support hides the table
+    behind itself just as a wall's base does, but a wall or a board spans more than an object.
+    """
+    if len(height) == 0:
+        return None  # flat evidence only (dropout holes, colour): found on the table itself
+    low = float(np.quantile(height, quantile))
+    z_low = float(np.median(z[height <= low + base_band_m]))
+    gap = max_gap_m * max(1.0, z_low**2)
+    if low > gap and feet_share >= min_feet_seen:
+        return f"held {100 * low:.0f} cm above the table, which is seen under it (a gripper, a hand)"
+    base = height <= low + base_band_m
+    bins, r = _bearing_bins(uv[base])
+    over = float(np.mean(r + beyond_margin_m <= reach[bins]))
+    if over < min_over_share and float(np.ptp(uv, axis=0).max()) >= min_wall_m:
+        return f"beyond the table's edge (the table reaches past {100 * over:.0f} % of its base: a wall, furniture)"
+    return None
+
+
 def segment_object(
     depth: np.ndarray,
     intrinsics: Mapping[str, float],
     *,
     depth_max_m: float | None = None,
+    depth_min_m: float = 0.0,
     plane_distance_m: float = 0.01,
     plane_iterations: int = 200,
     plane_max_points: int = 6000,
     min_facing_cos: float = 0.3,
+    plane_max_down: float | None = None,
     table_surface: str = "quadratic",
     min_height_m: float = 0.01,
     max_height_m: float = 0.50,
@@ -263,6 +368,7 @@ def segment_object(
     outlier_min_neighbours: int = 8,
     outlier_gap_m: float = 0.02,
     outlier_min_cluster_share: float = 0.02,
+    rest: Mapping[str, float] | None = None,
     seed: int = 0,
     support: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> ObjectSegment:
@@ -271,8 +377,9 @@ def segment_object(
     Back-project, RANSAC the table plane facing the camera, measure heights above the table
     surface, seed objects with voxel clusters of points ``min_height_m``-``max_height_m`` high
     (and, with ``fill_dropout``, with dropout holes the table surrounds), grow each seed in the
-    image into touching points at least ``grow_height_m`` high, and keep the object whose pixel
-    centroid is nearest the image centre. Its points then lose the isolated ones and small
+    image into touching points at least ``grow_height_m`` high, reject those that do not rest on
+    the table and stand over it (:func:`candidate_verdict` with the ``rest`` arguments), and keep,
+    among the large ones left, the one whose pixel centroid is nearest the image centre. Its points then lose the isolated ones and small
     detached clusters (:func:`~affordlearn.geometry.cluster.object_inliers` with the
     ``outlier_*`` arguments): growing in the image joins the flying pixels at every depth edge,
     which lie in 3-D far behind the object.
@@ -287,11 +394,11 @@ def segment_object(
     """
     k = intrinsics
     zmax = float(k["depth_max_m"] if depth_max_m is None else depth_max_m)
-    z = valid_depth_m(depth, float(k["depth_scale"]), zmax)
+    z = valid_depth_m(depth, float(k["depth_scale"]), zmax, depth_min_m)
     valid = np.isfinite(z)
     n_valid = int(valid.sum())
     if n_valid == 0:
-        raise SegmentationError("depth image has no valid reading (all 0 or beyond depth_max_m)")
+        raise SegmentationError("depth image has no valid reading (all 0 or outside depth_min_m-depth_max_m)")
     if n_valid < 100:
         raise SegmentationError(f"only {n_valid} valid depth readings, too few for a table plane")
     rows, cols = np.nonzero(valid)
@@ -306,7 +413,7 @@ def segment_object(
     else:
         try:
             plane, inliers = fit_table_plane(
-                xyz, plane_distance_m, plane_iterations, seed, plane_max_points, min_facing_cos
+                xyz, plane_distance_m, plane_iterations, seed, plane_max_points, min_facing_cos, plane_max_down
             )
         except ValueError as err:
             raise SegmentationError(f"no table plane: {err}") from None
@@ -386,17 +493,70 @@ def segment_object(
     seeded[np.unique(comp[seeds | flat])] = True
     seeded[0] = False
     centre = ((shape[0] - 1) / 2.0, (shape[1] - 1) / 2.0)
+    counts = np.bincount(comp.ravel(), minlength=n_comp)
+    # Only candidates that rest on the table and stand over it are objects on it.
+    frame = table_frame(plane)
+    uv_all = xyz @ frame[:2].T.astype(np.float32)
+    # The table: points on its fitted surface (a cloth domes off the plane by more than its inlier distance).
+    on_surface = np.abs(height) < plane_distance_m
+    if support is not None:
+        on_surface &= where[rows, cols]
+    reach = table_reach(uv_all[_table_points(rows, cols, on_surface, shape)])
+    point_comp = comp[rows, cols]
+    on = seeded[point_comp] & (height <= max_height_m)
+    order = np.argsort(point_comp[on], kind="stable")
+    index = np.nonzero(on)[0][order]
+    starts = np.searchsorted(point_comp[index], np.arange(n_comp + 1))
+    rejected = []
+    for c in np.nonzero(seeded)[0]:
+        if counts[c] < min_cluster_points:  # a speck the opening left: not a candidate
+            seeded[c] = False
+            continue
+        pts = index[starts[c]:starts[c + 1]]
+        why = candidate_verdict(height[pts], uv_all[pts], xyz[pts, 2], reach,
+                                  feet_seen(xyz[pts], height[pts], plane, z, k), **(rest or {}))
+        if why is None:
+            continue
+        # One image region may hold things apart in 3-D (an object in front of the wall): when
+        # it fails as a whole, each part of min_cluster_points or more is judged alone, and the
+        # region keeps the parts that pass; a part of a failed region is not spared for being
+        # narrow (min_wall_m: the wall's own fragments).
+        part = voxel_clusters(xyz[pts], voxel_m, min_cluster_points)
+        kept = np.zeros(len(pts), dtype=bool)  # specks between the parts go with the region's failure
+        verdicts = [(q, why if part.max() == 0 else
+                     candidate_verdict(height[pts[part == q]], uv_all[pts[part == q]], xyz[pts[part == q], 2],
+                                       reach, feet_seen(xyz[pts[part == q]], height[pts[part == q]], plane, z, k),
+                                       **{**(rest or {}), "min_wall_m": 0.0}))
+                    for q in range(int(part.max()) + 1)]
+        for q, why_q in verdicts:
+            if why_q is None:
+                kept |= part == q
+            else:
+                sel = pts[part == q]
+                extent = float(np.ptp(uv_all[sel], axis=0).max())
+                rejected.append(f"{len(sel)} points, {100 * extent:.0f} cm across: {why_q}")
+        if not kept.any():
+            seeded[c] = False
+        else:
+            comp[rows[pts[~kept]], cols[pts[~kept]]] = 0
+    if not seeded.any():
+        raise SegmentationError(f"no object on the table ({len(rejected)} candidate(s) rejected: "
+                                + "; ".join(rejected) + ")")
     rr, cc = np.nonzero(seeded[comp])
     lab_ = comp[rr, cc]
-    counts = np.bincount(lab_, minlength=n_comp).astype(np.float64)
+    size = np.bincount(lab_, minlength=n_comp).astype(np.float64)
     with np.errstate(invalid="ignore", divide="ignore"):
-        mean_r = np.bincount(lab_, weights=rr, minlength=n_comp) / counts
-        mean_c = np.bincount(lab_, weights=cc, minlength=n_comp) / counts
-    # Nearest the centre among the large components: a stray hole or cloth fold near the
+        mean_r = np.bincount(lab_, weights=rr, minlength=n_comp) / size
+        mean_c = np.bincount(lab_, weights=cc, minlength=n_comp) / size
+    # Nearest the centre among the large candidates left: a stray hole or cloth fold near the
     # centre must not win over the object beside it.
-    large = seeded & (counts >= min_relative_area * counts[seeded].max())
+    large = seeded & (size >= min_relative_area * size.max())
     dist = np.where(large, np.hypot(mean_r - centre[0], mean_c - centre[1]), np.inf)
     chosen = int(np.argmin(dist))
+    n_large, n_small = int(large.sum()), int(seeded.sum() - large.sum())
+    why_chosen = ("the only candidate on the table" if n_large + n_small == 1 else
+                  f"nearest the image centre of {n_large} candidate(s) at least {min_relative_area:g} of the "
+                  f"largest's area ({n_small} smaller left out)")
     region = comp == chosen
 
     # Measured points: the region's valid pixels above the growth height; flat evidence
@@ -422,7 +582,20 @@ def segment_object(
     mask[obj_pix[:, 0], obj_pix[:, 1]] = 255
     mask[region & inside] = 255
     mask = fill_enclosed(close_mask(mask, mask_close_px))
-    return ObjectSegment(obj_xyz, obj_pix, filled, plane.astype(np.float64), mask, int(inliers.sum()))
+    return ObjectSegment(obj_xyz, obj_pix, filled, plane.astype(np.float64), mask, int(inliers.sum()),
+                         why_chosen, tuple(rejected))
+
+
+def _table_points(rows: np.ndarray, cols: np.ndarray, inliers: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """The plane's inliers (bool per point) in its largest 8-connected image region: the table
+    itself, not stray points elsewhere in view that happen to lie in its plane."""
+    image = np.zeros(shape, np.uint8)
+    image[rows[inliers], cols[inliers]] = 1
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(image, connectivity=8)
+    if n <= 2:
+        return inliers
+    largest = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+    return inliers & (labels[rows, cols] == largest)
 
 
 def _hull_area_m2(uv: np.ndarray) -> float:
@@ -575,10 +748,12 @@ def segment_given_mask(
     given: np.ndarray,
     *,
     depth_max_m: float | None = None,
+    depth_min_m: float = 0.0,
     plane_distance_m: float = 0.01,
     plane_iterations: int = 200,
     plane_max_points: int = 6000,
     min_facing_cos: float = 0.3,
+    plane_max_down: float | None = None,
     max_height_m: float = 0.50,
     ring_px: int = 40,
     min_points: int = 10,
@@ -598,7 +773,7 @@ def segment_given_mask(
     if given.shape != depth.shape:
         raise SegmentationError(f"dataset mask is {given.shape[1]}x{given.shape[0]}, depth {depth.shape[1]}x{depth.shape[0]}")
     zmax = float(k["depth_max_m"] if depth_max_m is None else depth_max_m)
-    z = valid_depth_m(depth, float(k["depth_scale"]), zmax)
+    z = valid_depth_m(depth, float(k["depth_scale"]), zmax, depth_min_m)
     valid = np.isfinite(z)
     mask_u8 = given.astype(np.uint8)
     near = cv2.dilate(mask_u8, _disk(2 * ring_px + 1)) > 0
@@ -618,7 +793,7 @@ def segment_given_mask(
     ring_xyz, _ = back_project(ring)
     try:
         plane, inliers = fit_table_plane(ring_xyz, plane_distance_m, plane_iterations, seed, plane_max_points,
-                                         min_facing_cos)
+                                         min_facing_cos, plane_max_down)
     except ValueError as err:
         raise SegmentationError(f"no table plane round the dataset mask: {err}") from None
     obj_xyz, obj_pix = back_project(given & valid)
@@ -628,4 +803,4 @@ def segment_given_mask(
     if len(obj_xyz) < min_points:
         raise SegmentationError(f"dataset mask has only {len(obj_xyz)} pixels with depth on or above the table")
     return ObjectSegment(obj_xyz, obj_pix, np.zeros(len(obj_xyz), bool), plane.astype(np.float64),
-                         np.where(given, 255, 0).astype(np.uint8), int(inliers.sum()))
+                         np.where(given, 255, 0).astype(np.uint8), int(inliers.sum()), "the data set's mask")

@@ -40,6 +40,7 @@ from affordlearn.stages._new_captures import (
     mean_score,
     read_models,
     split_scores,
+    rig_overrides,
 )
 
 log = logging.getLogger("affordlearn.predict")
@@ -133,6 +134,8 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
         out.count(captures=int(n), affordances=len(scores))
         out.note("method", f"{mt.METHODS[method].name} ({method}): mean over its split models of each capture's "
                  f"score; predicted when >= {threshold:g}")
+        if rig_overrides(cfg):
+            out.note("segment_overrides", rig_overrides(cfg))
         for capture, info in per_capture.items():
             log.info("predict: %s affords %s", capture, ", ".join(info["affordances"]) or "nothing")
 
