@@ -428,10 +428,6 @@ def write_per_split(folder: Path, per_split: pd.DataFrame) -> None:
     per_split.to_csv(folder / "per_split.csv", index=False, float_format="%.6g")
 
 
-def read_per_split(evaluate) -> pd.DataFrame:
-    return pd.read_csv(evaluate.file("per_split.csv"))
-
-
 # --------------------------------------------------------------------------------------------
 # evaluate, transfer, predict: fitted/<method>/<affordance>.npz (evaluation/methods.py's states)
 
@@ -463,16 +459,6 @@ def read_fitted(artifact, method: str, affordance: str) -> dict[int, dict[str, n
     except (ValueError, OSError) as err:
         raise AffordlearnError(f"{path}: cannot read ({err})") from err
     return dict(sorted(states.items()))
-
-
-def write_frame(path: Path, frame: pd.DataFrame, index: bool = False) -> None:
-    """A table (table1.csv, ablation.csv, ...) with the project's float format."""
-    frame.to_csv(path, index=index, float_format="%.6g")
-
-
-def read_affordance_rows(path: Path) -> list[str]:
-    """The ``affordance`` column of a table written by an analysis stage, in its order."""
-    return list(pd.read_csv(path)["affordance"].astype(str))
 
 
 #: The tables the reporting code (report, seeds, readme-tables) reads from other stages' artifacts.

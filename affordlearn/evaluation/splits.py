@@ -145,6 +145,13 @@ def folds_to_indices(fold: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
     return pairs
 
 
+def test_train_ratio(train: np.ndarray, status: np.ndarray) -> float:
+    """The mean n_test / n_train of a model's trained splits (``train``: split x capture masks; the
+    Nadeau-Bengio correction's ratio), NaN when no split trained."""
+    n_train = np.asarray(train, dtype=bool)[np.asarray(status).astype(str) == "ok"].sum(axis=1)
+    return float(np.mean((np.asarray(train).shape[1] - n_train) / n_train)) if n_train.size else float("nan")
+
+
 def class_counts(y: np.ndarray, mask: np.ndarray | None = None) -> tuple[int, int]:
     """(positives, negatives) among the samples selected by ``mask`` (all when None)."""
     y = np.asarray(y).astype(bool)

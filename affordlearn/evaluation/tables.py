@@ -15,11 +15,13 @@ affordances.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from affordlearn.evaluation import significance
+from affordlearn.evaluation.methods import names
 from affordlearn.evaluation.paper import METHODS, PAPER_AVERAGE, PAPER_AVERAGE_KEPT_PERCENT
 from affordlearn.text import display_name, latex_escape
 
@@ -163,7 +165,7 @@ def table1_frame(
     return pd.concat([table, pd.DataFrame([average])], ignore_index=True)
 
 
-def _best_methods(row: pd.Series, methods: list[str]) -> set[str]:
+def best_methods(row: pd.Series, methods: list[str]) -> set[str]:
     printed = {m: round(float(row[f"{m}_f1"]), 2) for m in methods if np.isfinite(row[f"{m}_f1"])}
     if not printed:
         return set()
@@ -189,7 +191,7 @@ def table1_cells(table: pd.DataFrame, method_status: dict[str, str]) -> tuple[li
             cells += [Cell(str(row["status"]))] + [Cell("") for _ in range(len(METHODS) - 1)]
             body.append(cells)
             continue
-        best = _best_methods(row, ran)
+        best = best_methods(row, ran)
         acc_digits = 2 if is_average else 1
         for method in METHODS:
             status = method_status.get(method, OK)
@@ -325,6 +327,27 @@ def ablation_cells(frame: pd.DataFrame) -> tuple[list[str], list[list[Cell]]]:
     return header, body
 
 
+def with_average_row(table: pd.DataFrame, n_blank: int) -> pd.DataFrame:
+    """``table`` and an ``average`` row: its first column "average", the next ``n_blank`` empty, every
+    later column its mean over the rows (NaN where a row is)."""
+    if not len(table):
+        return table
+    columns = list(table.columns)
+    average = {columns[0]: "average", **dict.fromkeys(columns[1:1 + n_blank], np.nan),
+               **{c: float(table[c].mean(skipna=False)) for c in columns[1 + n_blank:]}}
+    return pd.concat([table, pd.DataFrame([average])], ignore_index=True)
+
+
+def method_cells(table: pd.DataFrame, methods, first: str, name_of, text_of,
+                 column: str = "f1") -> tuple[list[str], list[list[Cell]]]:
+    """Header ``first`` then each method's display name; a row per row of ``table``: ``name_of(row)``,
+    then per method ``text_of(row, method)``, or "n/a" where ``row[f"{method}_{column}"]`` is not finite."""
+    header = [first, *names(methods).values()]
+    body = [[Cell(name_of(row))] + [Cell(text_of(row, m)) if np.isfinite(row[f"{m}_{column}"]) else Cell("n/a")
+                                    for m in methods] for _, row in table.iterrows()]
+    return header, body
+
+
 def render_markdown(header: list[str], body: list[list[Cell]]) -> str:
     """A GitHub-flavoured Markdown table; bold cells as ``**text**``."""
 
@@ -369,3 +392,13 @@ def render_latex(header: list[str], body: list[list[Cell]], caption: str, label:
     lines += ["\\bottomrule", "\\end{tabular}", f"\\caption{{{latex_escape(caption)}}}", f"\\label{{{label}}}",
               "\\end{table}"]
     return "\n".join(lines) + "\n"
+
+
+def write_table(folder: Path, stem: str, frame: pd.DataFrame, cells: tuple[list[str], list[list[Cell]]],
+                latex: tuple[str, str] | None = None) -> None:
+    """``<stem>.csv`` (the numbers, at ``%.6g``), ``<stem>.md`` and, with ``latex`` (caption, label),
+    ``<stem>.tex``: every table of the analysis stages, written one way."""
+    frame.to_csv(Path(folder) / f"{stem}.csv", index=False, float_format="%.6g")
+    (Path(folder) / f"{stem}.md").write_text(render_markdown(*cells))
+    if latex is not None:
+        (Path(folder) / f"{stem}.tex").write_text(render_latex(*cells, *latex))

@@ -12,7 +12,6 @@ Pure functions over plain arrays; the ``transfer`` stage does the reading and wr
   across objects: every view of an object shares its labels).
 - :func:`leave_one_object_out_frame`: each method's mean AUC with one real object left out, so a
   table of few objects says how much any one of them decides its mean.
-- :func:`held_out_choice`: each object scored by the method with the best mean AUC on the others.
 """
 
 from __future__ import annotations
@@ -25,7 +24,7 @@ import pandas as pd
 from affordlearn.evaluation import significance
 from affordlearn.evaluation.methods import METHODS, names
 from affordlearn.evaluation.metrics import binary_scores, roc_auc
-from affordlearn.evaluation.tables import REFERENCE, Cell, display_name, mark_of
+from affordlearn.evaluation.tables import REFERENCE, Cell, best_methods, display_name, mark_of, method_cells, with_average_row
 
 #: The transfer table's methods, in table order, with their display names (from the one registry).
 TRANSFER = ("lmca", "knn", "svm", "cnn_svm", "lmca_shared")
@@ -105,14 +104,7 @@ def transfer_frame(
                         f"{method}_auc": roc_auc(y, s)})
         row.update(label_blind_scores(float(y.mean())))
         rows.append(row)
-    table = pd.DataFrame(rows)
-    if not len(table):
-        return table
-    average = {"affordance": "average", "positives": np.nan, "negatives": np.nan, "positive_objects": np.nan,
-               "prevalence": float(table["prevalence"].mean())}
-    for column in table.columns[5:]:
-        average[column] = float(table[column].mean(skipna=False))
-    return pd.concat([table, pd.DataFrame([average])], ignore_index=True)
+    return with_average_row(pd.DataFrame(rows), 3)
 
 
 SPLIT_METRICS = ("f1", "accuracy", "auc")
@@ -220,8 +212,7 @@ def transfer_cells(table: pd.DataFrame, methods: Sequence[str]) -> tuple[list[st
     for _, row in table.iterrows():
         name = "**Average**" if row["affordance"] == "average" else (
             f"{display_name(str(row['affordance']))} ({int(row['positives'])}, {int(row['negatives'])})")
-        f1s = {m: round(float(row[f"{m}_f1"]), 2) for m in [*methods, *BLIND] if np.isfinite(row[f"{m}_f1"])}
-        best = max(f1s.values()) if f1s else None
+        best = best_methods(row, [*methods, *BLIND])
         cells = [Cell(name)]
         for m in methods:
             if not np.isfinite(row[f"{m}_f1"]):
@@ -233,9 +224,9 @@ def transfer_cells(table: pd.DataFrame, methods: Sequence[str]) -> tuple[list[st
                 se = row[f"{m}_split_f1_se"]
                 text += f" [{split_f1:.2f}\u00b1{se:.2f}]" if np.isfinite(se) else f" [{split_f1:.2f}]"
             mark = row.get(f"{m}_vs_lmca_mark", "")
-            cells.append(Cell(text, bold=f1s[m] == best, mark=mark if isinstance(mark, str) else ""))
+            cells.append(Cell(text, bold=m in best, mark=mark if isinstance(mark, str) else ""))
         for b in BLIND:
-            cells.append(Cell(f"{row[f'{b}_f1']:.2f} ({100 * row[f'{b}_accuracy']:.0f})", bold=f1s[b] == best))
+            cells.append(Cell(f"{row[f'{b}_f1']:.2f} ({100 * row[f'{b}_accuracy']:.0f})", bold=b in best))
         body.append(cells)
     return header, body
 
@@ -277,13 +268,7 @@ def per_object_frame(
             measured = binary_scores(truth.ravel(), guess.ravel())
             row.update({f"{method}_f1": measured["f1"], f"{method}_accuracy": measured["accuracy"]})
         rows.append(row)
-    table = pd.DataFrame(rows)
-    if len(table):
-        average = {"object": "average", "captures": np.nan, "positive_affordances": np.nan}
-        for column in table.columns[3:]:
-            average[column] = float(table[column].mean(skipna=False))
-        table = pd.concat([table, pd.DataFrame([average])], ignore_index=True)
-    return table
+    return with_average_row(pd.DataFrame(rows), 2)
 
 
 def leave_one_object_out_frame(
@@ -330,15 +315,10 @@ def leave_one_object_out_frame(
 
 def leave_one_object_out_cells(table: pd.DataFrame, methods: Sequence[str]) -> tuple[list[str], list[list[Cell]]]:
     """Header and cells: mean AUC per left-out object (affordances scored), then each method's range."""
-    header = ["Left out (affordances scored)"] + [METHODS[m].name for m in methods]
-    body = []
-    for _, row in table.iterrows():
-        name = "**None** (the table)" if row["left_out"] == "none" else str(row["left_out"])
-        cells = [Cell(f"{name} ({int(row['affordances'])})")]
-        for m in methods:
-            value = row[f"{m}_auc"]
-            cells.append(Cell("n/a") if not np.isfinite(value) else Cell(f"{value:.3f}"))
-        body.append(cells)
+    header, body = method_cells(
+        table, methods, "Left out (affordances scored)",
+        lambda row: f"{'**None** (the table)' if row['left_out'] == 'none' else row['left_out']} ({int(row['affordances'])})",
+        lambda row, m: f"{row[f'{m}_auc']:.3f}", column="auc")
     ranges = leave_one_object_out_ranges(table, methods)
     body.append([Cell("**Range, one object left out**")]
                 + [Cell("n/a") if ranges[m] is None else Cell(f"{ranges[m][0]:.3f}-{ranges[m][1]:.3f}") for m in methods])
@@ -358,63 +338,8 @@ def leave_one_object_out_ranges(table: pd.DataFrame, methods: Sequence[str]) -> 
 
 def per_object_cells(table: pd.DataFrame, methods: Sequence[str]) -> tuple[list[str], list[list[Cell]]]:
     """Header and cells: per method "F1 (accuracy %)" on each object's answers."""
-    header = ["Object (captures, positive affordances)"] + [METHODS[m].name for m in methods]
-    body = []
-    for _, row in table.iterrows():
-        if row["object"] == "average":
-            name = "**Mean over objects**"
-        else:
-            name = f"{row['object']} ({int(row['captures'])}, {int(row['positive_affordances'])})"
-        cells = [Cell(name)]
-        for m in methods:
-            value = row[f"{m}_f1"]
-            cells.append(Cell("n/a") if not np.isfinite(value)
-                         else Cell(f"{value:.2f} ({100 * row[f'{m}_accuracy']:.0f})"))
-        body.append(cells)
-    return header, body
-
-
-def held_out_choice(
-    labels: Mapping[str, np.ndarray],
-    objects: np.ndarray,
-    scores: Mapping[str, Mapping[str, np.ndarray]],
-    thresholds: Mapping[str, float],
-) -> tuple[pd.DataFrame, dict[str, dict[str, object]]]:
-    """Each real object scored by the method that did best on the other objects, by mean AUC and by
-    mean F1 over the affordances scored without it: how a choice of method made on these objects does
-    on an object it was not chosen on (the rule predict's default method is chosen by).
-
-    Scores of different methods do not share a scale (a vote share, an SVM's decision value), so the
-    combined scores' AUC ranks each capture by its chosen method's percentile rank among the batch's
-    captures; F1 is that of each chosen method's own calls.
-
-    Returns (per object: the method chosen by AUC and by F1, with its mean on the others), and per
-    criterion {"f1", "auc" of the combined scores, "chosen": method -> number of objects}.
-    """
-    from scipy.stats import rankdata
-
-    objects = np.asarray(objects).astype(str)
-    methods = [m for m in scores if all(np.all(np.isfinite(scores[m][a])) for a in labels)]
-    percentile = {m: {a: rankdata(scores[m][a]) / objects.size for a in labels} for m in methods}
-    rows = [{"object": obj} for obj in sorted(np.unique(objects))]
-    summary: dict[str, dict[str, object]] = {}
-    for criterion in ("auc", "f1"):
-        combined = {a: np.zeros(objects.size) for a in labels}
-        called = {a: np.zeros(objects.size, bool) for a in labels}
-        for row in rows:
-            mask = objects == row["object"]
-            kept = {a: np.asarray(y, bool)[~mask] for a, y in labels.items()}
-            scored = scored_affordances(kept, objects[~mask])
-            means = [np.mean([roc_auc(kept[a], scores[m][a][~mask]) if criterion == "auc"
-                              else binary_scores(kept[a], scores[m][a][~mask] >= float(thresholds[m]))["f1"]
-                              for a in scored]) for m in methods]
-            best = methods[int(np.argmax(means))]  # the first in the table's order on ties
-            row[f"by_{criterion}"], row[f"by_{criterion}_others"] = best, float(np.max(means))
-            for a in labels:
-                combined[a][mask] = percentile[best][a][mask]
-                called[a][mask] = scores[best][a][mask] >= float(thresholds[best])
-        chosen = pd.Series([row[f"by_{criterion}"] for row in rows]).value_counts()
-        summary[criterion] = {"f1": round(float(np.mean([binary_scores(labels[a], called[a])["f1"] for a in labels])), 4),
-                              "auc": round(float(np.mean([roc_auc(labels[a], combined[a]) for a in labels])), 4),
-                              "chosen": {m: int(c) for m, c in chosen.items()}}
-    return pd.DataFrame(rows), summary
+    return method_cells(
+        table, methods, "Object (captures, positive affordances)",
+        lambda row: "**Mean over objects**" if row["object"] == "average"
+        else f"{row['object']} ({int(row['captures'])}, {int(row['positive_affordances'])})",
+        lambda row, m: f"{row[f'{m}_f1']:.2f} ({100 * row[f'{m}_accuracy']:.0f})")

@@ -1,12 +1,10 @@
 """What predict and transfer share: new captures featurised exactly as a train artifact's training
-captures were (same segment and features config, the same codebooks and material model through
-``features.reuse_models_from``), and every registered method's split models scoring them
+captures were (pipeline.extract_config), and every registered method's split models scoring them
 (:func:`split_scores`), through evaluation/methods.py. Transfer is predict scored against labels.
 """
 
 from __future__ import annotations
 
-import copy
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
@@ -14,59 +12,16 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from omegaconf import DictConfig, OmegaConf, open_dict
+from omegaconf import DictConfig, OmegaConf
 
-from affordlearn import artifacts, files
+from affordlearn import artifacts, files, pipeline
 from affordlearn.errors import AffordlearnError
 from affordlearn.evaluation import methods as mt
 from affordlearn.evaluation import shared_groups as sg
 from affordlearn.parallel import parallel_map
-from affordlearn.stages._common import CONF_DIR
 
 NO_CNN = "not run: no CNN embedding"
 MODEL_ARRAYS = ("L", "scaler_mean", "scaler_scale", "train", "fold", "y", "status", "seeds", "captures")
-
-
-def trained_features(cfg: DictConfig, train: artifacts.Artifact) -> artifacts.Artifact:
-    """The features artifact the model was trained on; it must live under ``outputs_root``,
-    where extract's ``features.reuse_models_from`` looks for it."""
-    outputs_root = cfg.get("outputs_root", "outputs")
-    features = artifacts.upstream(outputs_root, train, "features")
-    return artifacts.load(outputs_root, "features", features.key)
-
-
-def extract_config(cfg: DictConfig, features: artifacts.Artifact) -> DictConfig:
-    """The extract config that featurises new captures exactly as the training captures were."""
-    from hydra import compose, initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
-
-    overrides = [f"outputs_root={cfg.get('outputs_root', 'outputs')}", f"n_jobs={int(cfg.n_jobs)}",
-                 f"on_error={cfg.get('on_error', 'skip')}", "ingest.require_labels=false"]
-    if GlobalHydra.instance().is_initialized():
-        ext = compose(config_name="extract", overrides=overrides)
-    else:
-        with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
-            ext = compose(config_name="extract", overrides=overrides)
-    seg_key = features.manifest.get("inputs", {}).get("segment", {}).get("key")
-    with open_dict(ext):
-        ext.captures = str(Path(str(cfg.captures)).expanduser().resolve())
-        if "ingest" in cfg:  # predict reads what ingest reads (ingest=<preset>, index_file, patterns)
-            ext.ingest = copy.deepcopy(cfg.ingest)
-            ext.ingest.require_labels = False
-        ext.force = bool(cfg.get("force", False))
-        if "seed" in features.config:
-            ext.seed = int(features.config["seed"])
-        if "features" in features.config:
-            # the artifact's settings over today's defaults: a key added since it was made
-            # takes its default, which is what the older code did
-            ext.features = OmegaConf.merge(ext.features, OmegaConf.create(features.config["features"]))
-        if seg_key:
-            seg = artifacts.load(cfg.get("outputs_root", "outputs"), "segment", seg_key)
-            if "segment" in seg.config:
-                ext.segment = OmegaConf.create(seg.config["segment"])
-        ext.features.reuse_models_from = features.key
-        ext.purpose = "predict"  # never the "latest" ingest/segment/features of a later stage
-    return ext
 
 
 @dataclass
@@ -89,11 +44,9 @@ class Batch:
 def load_batch(cfg: DictConfig, train: artifacts.Artifact) -> tuple[Batch, artifacts.Artifact, artifacts.Artifact]:
     """(the batch, the model's features artifact, the new captures' features artifact): extract run
     on ``captures`` as the model's captures were."""
-    from affordlearn.stages import extract
-
-    features = trained_features(cfg, train)
+    features = pipeline.trained_features(cfg, train)
     X, captures, columns, labels = files.load_features(features)
-    new = extract.run(extract_config(cfg, features))
+    new = pipeline.extract(pipeline.extract_config(cfg, features))
     X_new, new_captures, new_columns, new_table = files.load_features(new)
     if not np.array_equal(new_columns, columns):
         raise AffordlearnError(f"{new.path / 'features.npz'}: columns differ from the model's features {features.key}")
@@ -212,15 +165,15 @@ def fitted_states(cfg: DictConfig, out: artifacts.Staging, method: str, batch: B
 
 def split_scores(cfg: DictConfig, out: artifacts.Staging, method: str, batch: Batch, train: artifacts.Artifact,
                  evaluate: artifacts.Artifact | None, models: dict[str, dict], shift: pd.DataFrame | None
-                 ) -> tuple[dict[str, dict[int, np.ndarray]], dict[str, dict[int, dict[str, np.ndarray]]]]:
-    """(affordance -> split -> that split model's score of every new capture [its mean over splits is
-    the method's score], the fitted states). An affordance the method could not fit is absent."""
+                 ) -> dict[str, dict[int, np.ndarray]]:
+    """affordance -> split -> that split model's score of every new capture (its mean over splits is
+    the method's score). An affordance the method could not fit is absent."""
     if mt.METHODS[method].inputs == "cnn" and (batch.E is None or batch.E_new is None):
         out.note(method, NO_CNN)
-        return {}, {}
+        return {}
     states = fitted_states(cfg, out, method, batch, train, evaluate, models, shift)
     return {a: {s: mt.score(method, state, batch.X_new, batch.E_new) for s, state in by_split.items()}
-            for a, by_split in states.items()}, states
+            for a, by_split in states.items()}
 
 
 def mean_score(by_split: dict[int, np.ndarray], n: int) -> np.ndarray:

@@ -20,7 +20,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from affordlearn import artifacts, files
 from affordlearn.errors import AffordlearnError
-from affordlearn.evaluation import tables
+from affordlearn.evaluation import splits, tables
 from affordlearn.evaluation.methods import BASELINES, METHODS, TABLE1, fit_baseline
 from affordlearn.evaluation.protocol import lmca_fixed_params
 from affordlearn.parallel import parallel_map
@@ -115,8 +115,7 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
             ok_splits = [s for s, st in enumerate(status) if st == "ok"]
             affordance_status[affordance] = "ok" if ok_splits else status[0]
             if ok_splits:
-                n_train = np.asarray(m["train"], dtype=bool)[ok_splits].sum(axis=1)
-                test_train_ratio[affordance] = float(np.mean((len(y) - n_train) / n_train))
+                test_train_ratio[affordance] = splits.test_train_ratio(m["train"], m["status"])
             jobs += [{"affordance": affordance, "split": s, "y": y, "train": m["train"][s], "fold": m["fold"][s],
                       "seed": int(m["seeds"][s]), "c": float(m["c"][s]), "lam": float(m["lam"][s])}
                      for s in ok_splits]
@@ -143,18 +142,12 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
 
         alpha = float(params["alpha"])
         table = tables.table1_frame(per_split, counts, affordance_status, method_status, test_train_ratio, alpha)
-        table.to_csv(out.dir / "table1.csv", index=False, float_format="%.6g")
-        header, body = tables.table1_cells(table, method_status)
-        (out.dir / "table1.md").write_text(tables.render_markdown(header, body))
-        (out.dir / "table1.tex").write_text(tables.render_latex(
-            header, body, TABLE1_CAPTION.format(alpha=alpha), "table:affordance-classification"))
+        tables.write_table(out.dir, "table1", table, tables.table1_cells(table, method_status),
+                           (TABLE1_CAPTION.format(alpha=alpha), "table:affordance-classification"))
 
         comparison = tables.paper_comparison_frame(table, method_status)
-        comparison.to_csv(out.dir / "paper_comparison.csv", index=False, float_format="%.6g")
-        header, body = tables.paper_comparison_cells(comparison)
-        (out.dir / "paper_comparison.md").write_text(tables.render_markdown(header, body))
-        (out.dir / "paper_comparison.tex").write_text(tables.render_latex(
-            header, body, "Average F1 (accuracy %) of this run beside the averages published in Table 1 of "
+        tables.write_table(out.dir, "paper_comparison", comparison, tables.paper_comparison_cells(comparison), (
+            "Average F1 (accuracy %) of this run beside the averages published in Table 1 of "
             "Hjelm et al. (2019), a different dataset.", "table:paper-comparison"))
 
         ablation_seconds = 0.0
@@ -176,11 +169,8 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
             abl_frame = pd.concat(parts, ignore_index=True).sort_values(["affordance", "split", "d"], kind="stable")
             abl_frame.to_csv(out.dir / "ablation_per_split.csv", index=False, float_format="%.6g")
             abl_table = tables.ablation_frame(abl_frame, test_train_ratio, alpha)
-            abl_table.to_csv(out.dir / "ablation.csv", index=False, float_format="%.6g")
-            header, body = tables.ablation_cells(abl_table)
-            (out.dir / "ablation.md").write_text(tables.render_markdown(header, body))
-            (out.dir / "ablation.tex").write_text(tables.render_latex(
-                header, body, "LMCA-R mean test F1 (with its corrected standard error over the splits) against "
+            tables.write_table(out.dir, "ablation", abl_table, tables.ablation_cells(abl_table), (
+                "LMCA-R mean test F1 (with its corrected standard error over the splits) against "
                 "the projection dimension d, with each split's CV-chosen c and lambda; Wilcoxon signed-rank p over "
                 f"affordances against d = 3, and the affordances significantly better / worse than d = 3 (corrected "
                 f"resampled t-test, alpha = {alpha}).", "table:ablation-d"))

@@ -107,7 +107,7 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
             raise AffordlearnError(f"{new.path / 'features.npz'}: method=lmca_shared chooses its feature groups "
                                    f"against the batch and needs at least 2 captures, got {batch.X_new.shape[0]}")
         shift = domain_shift(cfg, batch) if method == "lmca_shared" else None
-        by_split, _ = split_scores(cfg, out, method, batch, train, evaluate, models, shift)
+        by_split = split_scores(cfg, out, method, batch, train, evaluate, models, shift)
         if not by_split:
             raise AffordlearnError(f"{train.path}: method={method} could not score (see the manifest's notes)")
         n = batch.X_new.shape[0]

@@ -32,7 +32,7 @@ from affordlearn.analysis.projection import (bootstrap_mean_interval, normalise_
                                              point_group_weights, point_importance)
 from affordlearn.analysis.render import render_importance
 from affordlearn.analysis.selection import column_magnitudes, mean_normalised_weights
-from affordlearn.evaluation.tables import Cell, render_markdown
+from affordlearn.evaluation.tables import Cell, write_table
 from affordlearn.errors import AffordlearnError
 from affordlearn.files import read_codes, read_columns, read_groups, read_intrinsics, read_labels
 from affordlearn.stages._analysis import save_figure, trained_affordances
@@ -326,9 +326,7 @@ def run(cfg) -> artifacts.Artifact:
             columns = ["affordance", "parts", "status", "n_objects", "n_captures", "mass_share", "point_share", "lift",
                        "lift_low", "lift_high"]
             lift = pd.DataFrame(lift_rows).reindex(columns=columns)
-            lift.to_csv(out.dir / "lift.csv", index=False, float_format="%.6g")
-            header, body = lift_cells(lift, confidence)
-            (out.dir / "lift.md").write_text(render_markdown(header, body))
+            write_table(out.dir, "lift", lift, lift_cells(lift, confidence))
             save_figure(figures.lift_plot(list(lift["affordance"]), list(lift["parts"]), lift["lift"].to_numpy(float),
                                           lift["lift_low"].to_numpy(float), lift["lift_high"].to_numpy(float), confidence),
                         out.dir / "figures" / "lift", ["png"], dpi=int(settings.dpi))

@@ -6,12 +6,11 @@ method of ``methods`` exactly as ``predict method=<id>`` would (stages/_new_capt
 each split model's score, averaged over the splits), on every affordance with a positive and a
 negative real object, beside always answering yes and a prevalence-matched coin.
 
-Writes ``transfer.{csv,md,tex}`` (per affordance and average: F1, accuracy, ROC AUC of the mean
+Writes ``transfer.{csv,md}`` (per affordance and average: F1, accuracy, ROC AUC of the mean
 score; the split models' own scores as mean and standard error over the splits, and LMCA-R tested
 against each method on them), ``transfer_splits.csv``, ``per_object.{csv,md}``,
 ``leave_one_object_out.{csv,md}`` (each method's mean AUC with one real object left out in turn),
-``held_out_choice.csv`` (each object scored by the method best on the others), ``scores.csv``,
-``baseline_pca.csv``, ``domain_shift.csv`` and ``figures/transfer.png``, ``figures/domain_shift.png``.
+``scores.csv``, ``domain_shift.csv`` and ``figures/transfer.png``, ``figures/domain_shift.png``.
 """
 
 from __future__ import annotations
@@ -27,8 +26,9 @@ from omegaconf import DictConfig, OmegaConf
 from affordlearn import artifacts, files
 from affordlearn.errors import AffordlearnError
 from affordlearn.evaluation import methods as mt
+from affordlearn.evaluation import splits
 from affordlearn.evaluation import transfer as tr
-from affordlearn.evaluation.tables import render_latex, render_markdown
+from affordlearn.evaluation.tables import write_table
 from affordlearn.stages._analysis import save_figure
 from affordlearn.stages._common import hydra_stage
 from affordlearn.stages._new_captures import (
@@ -41,12 +41,6 @@ from affordlearn.stages._new_captures import (
 )
 
 log = logging.getLogger("affordlearn.transfer")
-
-CAPTION = ("Synthetic to real: models trained on the synthetic data only, scored on real captures. Per method "
-           "F1 / ROC AUC of the score, the mean over the split models (accuracy %), then in brackets the split "
-           "models' own F1, mean and standard error over the splits; label-blind baselines F1 (accuracy %). Bold: "
-           "best F1 of the row. Arrows: LMCA-R significantly better or worse than the method on the split models' "
-           "F1 (corrected resampled t-test; average: Wilcoxon over affordances).")
 
 
 def real_labels(labels: pd.DataFrame, trained: list[str], labels_path) -> tuple[dict[str, np.ndarray], list[str]]:
@@ -97,54 +91,36 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
         shift = domain_shift(cfg, batch)
         shift.to_csv(out.dir / "domain_shift.csv", index=False, float_format="%.6g")
 
-        by_split, states, seconds = {}, {}, {}
+        by_split, seconds = {}, {}
         for method in methods:
             method_started = time.perf_counter()
-            by_split[method], states[method] = split_scores(cfg, out, method, batch, train, evaluate, models, shift)
+            by_split[method] = split_scores(cfg, out, method, batch, train, evaluate, models, shift)
             seconds[method] = round(time.perf_counter() - method_started, 2)
         methods_run = [m for m in methods if by_split[m]]
         n = len(objects)
         scores = {m: {a: mean_score(by_split[m].get(a, {}), n) for a in scored} for m in methods_run}
         thresholds = {m: mt.METHODS[m].threshold for m in methods_run}
-        test_train_ratio = {}
-        for a, m in models.items():
-            n_train = np.asarray(m["train"], bool)[[s for s, st in enumerate(m["status"].astype(str)) if st == "ok"]].sum(axis=1)
-            test_train_ratio[a] = float(np.mean((len(m["y"]) - n_train) / n_train)) if n_train.size else np.nan
+        test_train_ratio = {a: splits.test_train_ratio(m["train"], m["status"]) for a, m in models.items()}
 
         table = tr.transfer_frame(y_real, objects, scores, thresholds)
         per_split = tr.transfer_split_frame(y_real, {m: by_split[m] for m in methods_run}, thresholds)
         per_split.to_csv(out.dir / "transfer_splits.csv", index=False, float_format="%.6g")
         table = tr.add_split_uncertainty(table, per_split, methods_run, test_train_ratio, float(cfg.evaluate.alpha))
-        table.to_csv(out.dir / "transfer.csv", index=False, float_format="%.6g")
-        header, body = tr.transfer_cells(table, methods_run)
-        (out.dir / "transfer.md").write_text(render_markdown(header, body))
-        (out.dir / "transfer.tex").write_text(render_latex(header, body, CAPTION, "table:synthetic-to-real"))
+        write_table(out.dir, "transfer", table, tr.transfer_cells(table, methods_run))
 
         predicted = {m: {a: scores[m][a] >= thresholds[m] for a in scored} for m in methods_run}
         per_object = tr.per_object_frame(y_real, objects, predicted)
-        per_object.to_csv(out.dir / "per_object.csv", index=False, float_format="%.6g")
-        header, body = tr.per_object_cells(per_object, methods_run)
-        (out.dir / "per_object.md").write_text(render_markdown(header, body))
+        write_table(out.dir, "per_object", per_object, tr.per_object_cells(per_object, methods_run))
 
         robustness = tr.leave_one_object_out_frame(y_real, objects, scores)
-        robustness.to_csv(out.dir / "leave_one_object_out.csv", index=False, float_format="%.6g")
-        header, body = tr.leave_one_object_out_cells(robustness, methods_run)
-        (out.dir / "leave_one_object_out.md").write_text(render_markdown(header, body))
+        write_table(out.dir, "leave_one_object_out", robustness, tr.leave_one_object_out_cells(robustness, methods_run))
         out.note("leave_one_object_out", {m: None if r is None else [round(r[0], 4), round(r[1], 4)]
                                           for m, r in tr.leave_one_object_out_ranges(robustness, methods_run).items()})
-        choice, summary_choice = tr.held_out_choice(y_real, objects, scores, thresholds)
-        choice.to_csv(out.dir / "held_out_choice.csv", index=False, float_format="%.6g")
-        out.note("held_out_choice", summary_choice)
 
         long = [{"capture": c, "object": o, "affordance": a, "method": m, "score": float(scores[m][a][i]),
                  "predicted": int(predicted[m][a][i]), "y_true": int(y_real[a][i])}
                 for m in methods_run for a in scored for i, (c, o) in enumerate(zip(batch.new_captures, objects))]
         pd.DataFrame(long).to_csv(out.dir / "scores.csv", index=False, float_format="%.6g")
-        chosen_p = [{"affordance": a, "split": s, "method": m, "p": int(state["p"])}
-                    for m in methods_run if m in mt.BASELINES for a in scored
-                    for s, state in sorted(states[m].get(a, {}).items())]
-        pd.DataFrame(chosen_p, columns=["affordance", "split", "method", "p"]).to_csv(
-            out.dir / "baseline_pca.csv", index=False)
 
         from affordlearn.analysis.figures import domain_shift_bars, transfer_auc_bars
 

@@ -111,11 +111,6 @@ def fbm(p: np.ndarray, seed: int, octaves: int = 3) -> np.ndarray:
     return total / norm
 
 
-def _mix(a, b, t):
-    t = np.clip(t, 0, 1)[:, None]
-    return np.asarray(a)[None, :] * (1 - t) + np.asarray(b)[None, :] * t
-
-
 def object_albedo(material: str, texture: str, local: np.ndarray, colour, accent, seed: int) -> np.ndarray:
     """Albedo (n x 3) of an object part at local points ``local`` (n x 3, metres).
 

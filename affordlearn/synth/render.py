@@ -575,12 +575,6 @@ def render(parts: list[Part] | None, view: View, intr: PinholeCamera, kinect: Ki
     return out
 
 
-def render_instance(instance: Instance, view: View, intr: PinholeCamera, kinect: KinectParams | None = KinectParams(),
-                    **kwargs) -> dict:
-    """Build the instance's parts and render them (convenience for workers and tests)."""
-    return render(build_parts(instance), view, intr, kinect, **kwargs)
-
-
 def crop_view(instance: Instance, parts: list[Part], material: str, rng: np.random.Generator,
               distance_m: tuple = (0.22, 0.4), ranges: ViewRanges = ViewRanges()) -> View | None:
     """A close-up view aimed at a random surface point of the instance's ``material`` parts.

@@ -16,7 +16,7 @@ from affordlearn import artifacts
 from affordlearn.capture.presets import part_labels, read_category_table
 from affordlearn.errors import AffordlearnError
 from affordlearn.stages import extract
-from affordlearn.stages._new_captures import extract_config
+from affordlearn.pipeline import extract_config
 from affordlearn.stages._common import CONF_DIR
 from tests.capture.public_fixtures import UMD_INTRINSICS, write_bop_fixture, write_umd_fixture
 from tests.stages.test_features import SMALL_BOOKS, material_folder

@@ -112,20 +112,3 @@ def test_lmca_shared_takes_the_kept_columns_and_cnn_axes_of_the_training_rows():
     np.testing.assert_allclose(mt.cnn_components(E2[train], 2)[1], components)
     none = mt.shared_inputs(X, None, {"keep": keep, "cnn_mean": np.zeros(0), "cnn_components": np.zeros((0, 0))})
     np.testing.assert_array_equal(none, X[:, keep])
-
-
-def test_held_out_choice_scores_each_object_by_the_method_best_on_the_others():
-    # 4 objects x 2 views; "good" ranks every object right, "bad" ranks a and b wrongly
-    objects = np.repeat(["a", "b", "c", "d"], 2)
-    labels = {"A": np.repeat([True, False, True, False], 2)}
-    good = np.repeat([0.9, 0.1, 0.8, 0.2], 2)
-    bad = np.repeat([0.1, 0.9, 0.8, 0.2], 2)
-    table, summary = tr.held_out_choice(labels, objects, {"bad": {"A": bad}, "good": {"A": good}},
-                                        {"bad": 0.5, "good": 0.5})
-    # without a or b, "bad" still misranks the other one: "good" is chosen for every object
-    assert list(table["by_auc"]) == ["good"] * 4 and list(table["by_f1"]) == ["good"] * 4
-    assert summary["auc"] == {"f1": 1.0, "auc": 1.0, "chosen": {"good": 4}}
-    # both equal on the others (leaving out a or b makes them tie): the first method in order is taken
-    table, _ = tr.held_out_choice(labels, objects, {"good": {"A": good}, "copy": {"A": good.copy()}},
-                                  {"good": 0.5, "copy": 0.5})
-    assert set(table["by_auc"]) == {"good"}

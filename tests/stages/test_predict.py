@@ -14,7 +14,8 @@ from affordlearn import artifacts, files  # noqa: E402
 from affordlearn.errors import AffordlearnError  # noqa: E402
 from affordlearn.evaluation import methods as mt  # noqa: E402
 from affordlearn.stages import predict  # noqa: E402
-from affordlearn.stages._new_captures import MODEL_ARRAYS, extract_config  # noqa: E402
+from affordlearn.pipeline import extract_config  # noqa: E402
+from affordlearn.stages._new_captures import MODEL_ARRAYS  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -50,8 +51,8 @@ def test_predict_scores_with_every_split(trained, tmp_path, monkeypatch):
         calls.append(cfg)
         return new
 
-    from affordlearn.stages import extract
-    monkeypatch.setattr(extract, "run", fake_extract)
+    from affordlearn import pipeline
+    monkeypatch.setattr(pipeline, "extract", fake_extract)
     captures = tmp_path / "captures"
     captures.mkdir()
     result = predict.run(fakes.compose("predict", outputs, [f"model={art.key}", f"captures={captures}", "method=lmca"]))
@@ -98,11 +99,12 @@ def test_predict_on_labelled_captures_gives_the_transfer_rows_scores(trained, tm
     capture exactly the score of that method's transfer row (and the same calls)."""
     from test_transfer import _real_features
 
-    from affordlearn.stages import extract, transfer
+    from affordlearn import pipeline
+    from affordlearn.stages import transfer
 
     outputs, _, art = trained
     real = _real_features(outputs, tag="predict-equals-transfer")
-    monkeypatch.setattr(extract, "run", lambda cfg: real)
+    monkeypatch.setattr(pipeline, "extract", lambda cfg: real)
     common = [f"captures={tmp_path}", "n_jobs=1", "evaluate.pca_max_components=3"]
     table = transfer.run(fakes.compose("transfer", outputs, [f"inputs.train={art.key}", *common]))
     row = pd.read_csv(table.path / "scores.csv").query("method == @method")
@@ -134,9 +136,9 @@ def test_predict_bad_input(trained, tmp_path):
 def test_predict_lmca_shared_needs_a_batch(trained, tmp_path, monkeypatch):
     outputs, _, art = trained
     one = _new_features(outputs, [3])
-    from affordlearn.stages import extract
+    from affordlearn import pipeline
 
-    monkeypatch.setattr(extract, "run", lambda cfg: one)
+    monkeypatch.setattr(pipeline, "extract", lambda cfg: one)
     with pytest.raises(AffordlearnError, match="method=lmca_shared chooses its feature groups against the batch and "
                                                "needs at least 2 captures, got 1"):
         predict.run(fakes.compose("predict", outputs, [f"model={art.key}", f"captures={tmp_path}"]))

@@ -49,9 +49,9 @@ def test_transfer_scores_every_method_on_the_real_captures(trained, tmp_path, mo
     outputs, features, art = trained
     real = _real_features(outputs)
     calls = []
-    from affordlearn.stages import extract
+    from affordlearn import pipeline
 
-    monkeypatch.setattr(extract, "run", lambda cfg: calls.append(cfg) or real)
+    monkeypatch.setattr(pipeline, "extract", lambda cfg: calls.append(cfg) or real)
     captures = tmp_path / "captures"
     captures.mkdir()
     overrides = [f"inputs.train={art.key}", f"captures={captures}", "n_jobs=1", "evaluate.pca_max_components=3"]
@@ -104,14 +104,9 @@ def test_transfer_scores_every_method_on_the_real_captures(trained, tmp_path, mo
     shift = pd.read_csv(result.path / "domain_shift.csv")
     assert list(shift["group"]) == ["volume", "shape_primitive", "hog", "all"]
     assert shift["auc"].between(0, 1).all()
-    for name in ("transfer.md", "transfer.tex", "per_object.md", "figures/transfer.png", "figures/domain_shift.png"):
+    for name in ("transfer.md", "per_object.md", "figures/transfer.png", "figures/domain_shift.png"):
         assert (result.path / name).is_file(), name
     assert "LMCA-R" in (result.path / "transfer.md").read_text()
-    # the method a user would get by default is chosen on objects held out one at a time
-    choice = pd.read_csv(result.path / "held_out_choice.csv")
-    assert len(choice) == 24 and set(choice["by_auc"]) <= set(transfer_methods) >= set(choice["by_f1"])
-    held_out = result.manifest["notes"]["held_out_choice"]
-    assert sum(held_out["auc"]["chosen"].values()) == 24 and 0.5 < held_out["auc"]["auc"] <= 1
     # no evaluate artifact of this train artifact: the baselines were fitted here, through the registry
     assert result.manifest["notes"]["fitted_knn"].startswith("fitted here")
     # the same inputs give the same bytes
@@ -131,9 +126,9 @@ def test_shared_groups_leave_out_the_group_real_captures_shift(trained, tmp_path
     arrays["X"] = arrays["X"].copy()
     arrays["X"][:, hog] += 10.0  # the real captures' HoG differs by far more than its spread
     np.savez(real.path / "features.npz", **arrays)
-    from affordlearn.stages import extract
+    from affordlearn import pipeline
 
-    monkeypatch.setattr(extract, "run", lambda cfg: real)
+    monkeypatch.setattr(pipeline, "extract", lambda cfg: real)
     base = [f"inputs.train={art.key}", f"captures={tmp_path}", "n_jobs=1", "methods=[lmca,lmca_shared]"]
     result = transfer.run(fakes.compose("transfer", outputs, base))
     shift = pd.read_csv(result.path / "domain_shift.csv").set_index("group")
@@ -152,9 +147,9 @@ def test_shared_groups_leave_out_the_group_real_captures_shift(trained, tmp_path
 def test_shared_groups_take_cnn_components_fitted_on_the_training_split(trained, tmp_path, monkeypatch):
     outputs, _, art = trained
     real = _real_features(outputs)
-    from affordlearn.stages import extract
+    from affordlearn import pipeline
 
-    monkeypatch.setattr(extract, "run", lambda cfg: real)
+    monkeypatch.setattr(pipeline, "extract", lambda cfg: real)
     base = [f"inputs.train={art.key}", f"captures={tmp_path}", "n_jobs=1", "methods=[lmca,lmca_shared]"]
     with_cnn = transfer.run(fakes.compose("transfer", outputs, [*base, "lmca_shared.cnn_components=4"]))
     without = transfer.run(fakes.compose("transfer", outputs, [*base, "lmca_shared.cnn_components=0"]))
@@ -181,9 +176,9 @@ def test_transfer_bad_input(trained, tmp_path, monkeypatch):
         with pytest.raises(ConfigError, match=key):
             check_config(fakes.compose("transfer", outputs, [f"inputs.train={art.key}", f"captures={tmp_path}", bad]))
     unlabelled = _real_features(outputs, labelled=False)
-    from affordlearn.stages import extract
+    from affordlearn import pipeline
 
-    monkeypatch.setattr(extract, "run", lambda cfg: unlabelled)
+    monkeypatch.setattr(pipeline, "extract", lambda cfg: unlabelled)
     with pytest.raises(AffordlearnError, match="no affordance labels"):
         transfer.run(fakes.compose("transfer", outputs, [f"inputs.train={art.key}", f"captures={tmp_path}"]))
 
@@ -219,9 +214,9 @@ def test_grouped_jobs_keep_every_object_on_one_side_with_trains_seeds():
 def test_shared_groups_group_by_object_redraws_the_rows_splits(trained, tmp_path, monkeypatch):
     outputs, _, art = trained
     real = _real_features(outputs)
-    from affordlearn.stages import extract
+    from affordlearn import pipeline
 
-    monkeypatch.setattr(extract, "run", lambda cfg: real)
+    monkeypatch.setattr(pipeline, "extract", lambda cfg: real)
     base = [f"inputs.train={art.key}", f"captures={tmp_path}", "n_jobs=1", "methods=[lmca,lmca_shared]"]
     runs = {g: transfer.run(fakes.compose("transfer", outputs, [*base, f"lmca_shared.group_by={g}"]))
             for g in ("object", "null")}
@@ -242,11 +237,12 @@ def test_shared_groups_group_by_object_redraws_the_rows_splits(trained, tmp_path
 def test_transfer_scores_the_baselines_evaluate_fitted(trained, tmp_path, monkeypatch):
     """Each (baseline, split) is fitted once: with an evaluate artifact of the train artifact, transfer
     scores its fitted states, and they give exactly the scores of fitting the same splits here."""
-    from affordlearn.stages import evaluate, extract
+    from affordlearn import pipeline
+    from affordlearn.stages import evaluate
 
     outputs, _, art = trained
     real = _real_features(outputs, tag="evaluated")
-    monkeypatch.setattr(extract, "run", lambda cfg: real)
+    monkeypatch.setattr(pipeline, "extract", lambda cfg: real)
     overrides = [f"inputs.train={art.key}", f"captures={tmp_path}", "n_jobs=1", "evaluate.pca_max_components=3",
                  "methods=[knn,svm,cnn_svm]"]
     here = transfer.run(fakes.compose("transfer", outputs, overrides))
@@ -255,7 +251,7 @@ def test_transfer_scores_the_baselines_evaluate_fitted(trained, tmp_path, monkey
     reused = transfer.run(fakes.compose("transfer", outputs, overrides))
     assert reused.manifest["notes"]["fitted_svm"] == f"evaluate {evaluated.key}"
     assert reused.manifest["inputs"]["evaluate"]["key"] == evaluated.key and "evaluate" not in here.manifest["inputs"]
-    for name in ("scores.csv", "transfer.csv", "transfer_splits.csv", "baseline_pca.csv"):
+    for name in ("scores.csv", "transfer.csv", "transfer_splits.csv"):
         assert (reused.path / name).read_bytes() == (here.path / name).read_bytes(), name
     # an evaluate artifact with other baseline settings is not used: its models are not these
     other = transfer.run(fakes.compose("transfer", outputs, [*overrides[:-2], "evaluate.pca_max_components=2",
