@@ -354,6 +354,21 @@ def read_model(train, affordance: str, names: Sequence[str]) -> dict[str, np.nda
         raise AffordlearnError(f"{path}: cannot read ({err})") from err
 
 
+def read_models(train, affordances: Sequence[str], names: Sequence[str],
+                captures: np.ndarray | None = None) -> dict[str, dict[str, np.ndarray]]:
+    """affordance -> the named arrays of its model file, for each affordance that has one; with
+    ``captures`` each file's ``captures`` array must equal them (the features it was trained on)."""
+    models = {}
+    for affordance in affordances:
+        model = read_model(train, affordance, names)
+        if model is None:
+            continue
+        if captures is not None and not np.array_equal(model["captures"].astype(str), captures):
+            raise AffordlearnError(f"{model_path(train, affordance)}: captures differ from the features it names")
+        models[affordance] = model
+    return models
+
+
 def load_transforms(train, affordance: str, n_columns: int) -> np.ndarray | None:
     """The 25 x d x D transforms of one affordance, or None when it has no model file.
 

@@ -338,12 +338,12 @@ def with_average_row(table: pd.DataFrame, n_blank: int) -> pd.DataFrame:
     return pd.concat([table, pd.DataFrame([average])], ignore_index=True)
 
 
-def method_cells(table: pd.DataFrame, methods, first: str, name_of, text_of,
+def method_cells(table: pd.DataFrame, methods, first: str, name_of, cell_of,
                  column: str = "f1") -> tuple[list[str], list[list[Cell]]]:
     """Header ``first`` then each method's display name; a row per row of ``table``: ``name_of(row)``,
-    then per method ``text_of(row, method)``, or "n/a" where ``row[f"{method}_{column}"]`` is not finite."""
+    then per method ``cell_of(row, method)``, or "n/a" where ``row[f"{method}_{column}"]`` is not finite."""
     header = [first, *names(methods).values()]
-    body = [[Cell(name_of(row))] + [Cell(text_of(row, m)) if np.isfinite(row[f"{m}_{column}"]) else Cell("n/a")
+    body = [[Cell(name_of(row))] + [cell_of(row, m) if np.isfinite(row[f"{m}_{column}"]) else Cell("n/a")
                                     for m in methods] for _, row in table.iterrows()]
     return header, body
 

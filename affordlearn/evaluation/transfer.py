@@ -22,7 +22,7 @@ import numpy as np
 import pandas as pd
 
 from affordlearn.evaluation import significance
-from affordlearn.evaluation.methods import METHODS, names
+from affordlearn.evaluation.methods import names
 from affordlearn.evaluation.metrics import binary_scores, roc_auc
 from affordlearn.evaluation.tables import REFERENCE, Cell, best_methods, display_name, mark_of, method_cells, with_average_row
 
@@ -55,15 +55,9 @@ def label_blind_scores(prevalence: float) -> dict[str, float]:
     }
 
 
-def scored_affordances(labels: Mapping[str, np.ndarray], objects: np.ndarray) -> list[str]:
-    """The affordances with at least one positive and one negative object (AUC needs both)."""
-    objects = np.asarray(objects).astype(str)
-    kept = []
-    for affordance, y in labels.items():
-        y = np.asarray(y, dtype=bool)
-        if np.unique(objects[y]).size >= 1 and np.unique(objects[~y]).size >= 1:
-            kept.append(affordance)
-    return kept
+def scored_affordances(labels: Mapping[str, np.ndarray]) -> list[str]:
+    """The affordances with a positive and a negative capture, so object: AUC needs both."""
+    return [a for a, y in labels.items() if np.asarray(y, dtype=bool).any() and not np.asarray(y, dtype=bool).all()]
 
 
 def transfer_frame(
@@ -207,28 +201,21 @@ def transfer_cells(table: pd.DataFrame, methods: Sequence[str]) -> tuple[list[st
     marked where LMCA-R is significantly better or worse on them. Bold: the best F1 of the row
     among methods and baselines, at the printed precision.
     """
-    header = ["Affordance (pos, neg captures)"] + [METHODS[m].name for m in methods] + list(BLIND.values())
-    body = []
-    for _, row in table.iterrows():
-        name = "**Average**" if row["affordance"] == "average" else (
-            f"{display_name(str(row['affordance']))} ({int(row['positives'])}, {int(row['negatives'])})")
+    def cell(row: pd.Series, m: str) -> Cell:
+        text = f"{row[f'{m}_f1']:.2f} / {row[f'{m}_auc']:.2f} ({100 * row[f'{m}_accuracy']:.0f})"
+        split_f1, se = row.get(f"{m}_split_f1", np.nan), row.get(f"{m}_split_f1_se", np.nan)
+        if np.isfinite(split_f1):
+            text += f" [{split_f1:.2f}\u00b1{se:.2f}]" if np.isfinite(se) else f" [{split_f1:.2f}]"
+        mark = row.get(f"{m}_vs_lmca_mark", "")
+        return Cell(text, bold=m in best_methods(row, [*methods, *BLIND]), mark=mark if isinstance(mark, str) else "")
+
+    header, body = method_cells(table, methods, "Affordance (pos, neg captures)", lambda row: "**Average**"
+                                if row["affordance"] == "average" else f"{display_name(str(row['affordance']))} "
+                                f"({int(row['positives'])}, {int(row['negatives'])})", cell)
+    for (_, row), cells in zip(table.iterrows(), body):
         best = best_methods(row, [*methods, *BLIND])
-        cells = [Cell(name)]
-        for m in methods:
-            if not np.isfinite(row[f"{m}_f1"]):
-                cells.append(Cell("n/a"))
-                continue
-            text = f"{row[f'{m}_f1']:.2f} / {row[f'{m}_auc']:.2f} ({100 * row[f'{m}_accuracy']:.0f})"
-            split_f1 = row.get(f"{m}_split_f1", np.nan)
-            if np.isfinite(split_f1):
-                se = row[f"{m}_split_f1_se"]
-                text += f" [{split_f1:.2f}\u00b1{se:.2f}]" if np.isfinite(se) else f" [{split_f1:.2f}]"
-            mark = row.get(f"{m}_vs_lmca_mark", "")
-            cells.append(Cell(text, bold=m in best, mark=mark if isinstance(mark, str) else ""))
-        for b in BLIND:
-            cells.append(Cell(f"{row[f'{b}_f1']:.2f} ({100 * row[f'{b}_accuracy']:.0f})", bold=b in best))
-        body.append(cells)
-    return header, body
+        cells += [Cell(f"{row[f'{b}_f1']:.2f} ({100 * row[f'{b}_accuracy']:.0f})", bold=b in best) for b in BLIND]
+    return header + list(BLIND.values()), body
 
 
 def per_object_frame(
@@ -301,7 +288,7 @@ def leave_one_object_out_frame(
     for left_out in ["none", *sorted(np.unique(objects))]:
         keep = objects != left_out
         kept_labels = {a: np.asarray(y, dtype=bool)[keep] for a, y in labels.items()}
-        scored = scored_affordances(kept_labels, objects[keep])
+        scored = scored_affordances(kept_labels)
         row: dict[str, object] = {"left_out": left_out, "affordances": len(scored)}
         for method, by_affordance in scores.items():
             if not scored or any(a not in by_affordance for a in scored):
@@ -318,7 +305,7 @@ def leave_one_object_out_cells(table: pd.DataFrame, methods: Sequence[str]) -> t
     header, body = method_cells(
         table, methods, "Left out (affordances scored)",
         lambda row: f"{'**None** (the table)' if row['left_out'] == 'none' else row['left_out']} ({int(row['affordances'])})",
-        lambda row, m: f"{row[f'{m}_auc']:.3f}", column="auc")
+        lambda row, m: Cell(f"{row[f'{m}_auc']:.3f}"), column="auc")
     ranges = leave_one_object_out_ranges(table, methods)
     body.append([Cell("**Range, one object left out**")]
                 + [Cell("n/a") if ranges[m] is None else Cell(f"{ranges[m][0]:.3f}-{ranges[m][1]:.3f}") for m in methods])
@@ -328,12 +315,8 @@ def leave_one_object_out_cells(table: pd.DataFrame, methods: Sequence[str]) -> t
 def leave_one_object_out_ranges(table: pd.DataFrame, methods: Sequence[str]) -> dict[str, tuple[float, float] | None]:
     """Per method, the lowest and highest mean AUC with one object left out (None: no finite value)."""
     single = table[table["left_out"] != "none"]
-    ranges: dict[str, tuple[float, float] | None] = {}
-    for m in methods:
-        values = single[f"{m}_auc"].to_numpy(float)
-        values = values[np.isfinite(values)]
-        ranges[m] = (float(values.min()), float(values.max())) if values.size else None
-    return ranges
+    values = {m: single[f"{m}_auc"].to_numpy(float) for m in methods}
+    return {m: (float(np.nanmin(v)), float(np.nanmax(v))) if np.isfinite(v).any() else None for m, v in values.items()}
 
 
 def per_object_cells(table: pd.DataFrame, methods: Sequence[str]) -> tuple[list[str], list[list[Cell]]]:
@@ -342,4 +325,4 @@ def per_object_cells(table: pd.DataFrame, methods: Sequence[str]) -> tuple[list[
         table, methods, "Object (captures, positive affordances)",
         lambda row: "**Mean over objects**" if row["object"] == "average"
         else f"{row['object']} ({int(row['captures'])}, {int(row['positive_affordances'])})",
-        lambda row, m: f"{row[f'{m}_f1']:.2f} ({100 * row[f'{m}_accuracy']:.0f})")
+        lambda row, m: Cell(f"{row[f'{m}_f1']:.2f} ({100 * row[f'{m}_accuracy']:.0f})"))

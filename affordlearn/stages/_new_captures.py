@@ -41,9 +41,9 @@ class Batch:
     groups: list               # the features' named column groups
 
 
-def load_batch(cfg: DictConfig, train: artifacts.Artifact) -> tuple[Batch, artifacts.Artifact, artifacts.Artifact]:
-    """(the batch, the model's features artifact, the new captures' features artifact): extract run
-    on ``captures`` as the model's captures were."""
+def load_batch(cfg: DictConfig, train: artifacts.Artifact) -> tuple[Batch, artifacts.Artifact]:
+    """(the batch, the new captures' features artifact): extract run on ``captures`` as the model's
+    captures were."""
     features = pipeline.trained_features(cfg, train)
     X, captures, columns, labels = files.load_features(features)
     new = pipeline.extract(pipeline.extract_config(cfg, features))
@@ -53,7 +53,7 @@ def load_batch(cfg: DictConfig, train: artifacts.Artifact) -> tuple[Batch, artif
     batch = Batch(X, files.load_cnn(features, captures), labels["object"].astype(str).to_numpy(), X_new,
                   files.load_cnn(new, new_captures), new_table["object"].astype(str).to_numpy(), new_captures,
                   new_table, labels, features.path / "labels.csv", files.read_groups(features, X.shape[1]))
-    return batch, features, new
+    return batch, new
 
 
 def domain_shift(cfg: DictConfig, batch: Batch) -> pd.DataFrame:
@@ -62,18 +62,6 @@ def domain_shift(cfg: DictConfig, batch: Batch) -> pd.DataFrame:
     return sg.domain_shift_frame(batch.X, batch.X_new, batch.objects, batch.new_objects,
                                  [(g.name, g.start, g.stop) for g in batch.groups], n_folds=int(shared.shift_folds),
                                  n_layouts=int(shared.shift_layouts), seed=int(cfg.seed))
-
-
-def read_models(train: artifacts.Artifact, affordances: list[str], captures: np.ndarray) -> dict[str, dict]:
-    models = {}
-    for affordance in affordances:
-        model = files.read_model(train, affordance, MODEL_ARRAYS)
-        if model is None:
-            continue
-        if not np.array_equal(model["captures"].astype(str), captures):
-            raise AffordlearnError(f"{files.model_path(train, affordance)}: captures differ from the features it names")
-        models[affordance] = model
-    return models
 
 
 def _jobs(models: dict[str, dict]) -> list[dict[str, Any]]:

@@ -40,16 +40,6 @@ TABLE1_CAPTION = (
 MODEL_ARRAYS = ("train", "fold", "seeds", "status", "c", "lam", "y")
 
 
-def load_models(train: artifacts.Artifact, affordances: list[str]) -> dict[str, dict[str, np.ndarray]]:
-    """Splits, folds, seeds and chosen parameters of every affordance that has a model file."""
-    models = {}
-    for affordance in affordances:
-        model = files.read_model(train, affordance, MODEL_ARRAYS)
-        if model is not None:
-            models[affordance] = model
-    return models
-
-
 def _baselines_job(item: dict[str, Any], X: np.ndarray, E: np.ndarray | None,
                    params: dict[str, Any]) -> tuple[list[dict], dict[str, dict[str, np.ndarray]]]:
     """One (affordance, split): each baseline fitted (evaluation/methods.fit_baseline); its test
@@ -96,7 +86,7 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
         if E is None:
             method_status["cnn_svm"] = NO_CNN
             out.note("cnn_svm", NO_CNN)
-        models = load_models(train, affordances)
+        models = files.read_models(train, affordances, MODEL_ARRAYS)
         lmca_rows = files.read_results(train)
         lmca_rows = lmca_rows[lmca_rows["affordance"].isin(affordances)]
 

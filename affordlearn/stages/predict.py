@@ -34,11 +34,11 @@ from affordlearn.errors import AffordlearnError
 from affordlearn.evaluation import methods as mt
 from affordlearn.stages._common import hydra_stage
 from affordlearn.stages._new_captures import (
+    MODEL_ARRAYS,
     baselines_source,
     domain_shift,
     load_batch,
     mean_score,
-    read_models,
     split_scores,
 )
 
@@ -90,7 +90,7 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
     except ValueError as err:
         raise AffordlearnError(str(err)) from None
     train = resolve_model(cfg)
-    batch, features, new = load_batch(cfg, train)
+    batch, new = load_batch(cfg, train)
     evaluate = baselines_source(cfg, train) if method in mt.BASELINES else None
     threshold = mt.METHODS[method].threshold
     config = {"method": method, "evaluate": OmegaConf.to_container(cfg.evaluate, resolve=True),
@@ -99,7 +99,7 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
 
     def build(out: artifacts.Staging) -> None:
         affordances = list(train.config.get("affordances", []))
-        models = read_models(train, affordances, batch.labels["capture"].astype(str).to_numpy())
+        models = files.read_models(train, affordances, MODEL_ARRAYS, batch.labels["capture"].astype(str).to_numpy())
         for affordance in affordances:
             if affordance not in models:
                 out.skip(affordance, "no model (not trainable in the train artifact)")

@@ -32,11 +32,11 @@ from affordlearn.evaluation.tables import write_table
 from affordlearn.stages._analysis import save_figure
 from affordlearn.stages._common import hydra_stage
 from affordlearn.stages._new_captures import (
+    MODEL_ARRAYS,
     baselines_source,
     domain_shift,
     load_batch,
     mean_score,
-    read_models,
     split_scores,
 )
 
@@ -61,7 +61,7 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
     except ValueError as err:
         raise AffordlearnError(str(err)) from None
     train = artifacts.resolve_input(cfg, "train", synthetic=True)
-    batch, features, real = load_batch(cfg, train)
+    batch, real = load_batch(cfg, train)
     evaluate = baselines_source(cfg, train) if set(methods) & set(mt.BASELINES) else None
     objects = batch.new_objects
     config = {"methods": methods, "evaluate": OmegaConf.to_container(cfg.evaluate, resolve=True),
@@ -78,7 +78,7 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
         present, absent = real_labels(batch.new_labels, trained, real.path / "labels.csv")
         for affordance in absent:
             out.skip(affordance, "no label column in the real captures")
-        scored = tr.scored_affordances(present, objects)
+        scored = tr.scored_affordances(present)
         for affordance in present:
             if affordance not in scored:
                 out.skip(affordance, "no positive or no negative real object")
@@ -86,7 +86,7 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
             raise AffordlearnError(f"{real.path / 'labels.csv'}: no trained affordance has both a positive and a "
                                    "negative real object")
         y_real = {a: present[a] for a in scored}
-        models = read_models(train, scored, batch.labels["capture"].astype(str).to_numpy())
+        models = files.read_models(train, scored, MODEL_ARRAYS, batch.labels["capture"].astype(str).to_numpy())
         # the shift between the datasets as captured: the diagnostic table, and lmca_shared's groups
         shift = domain_shift(cfg, batch)
         shift.to_csv(out.dir / "domain_shift.csv", index=False, float_format="%.6g")

@@ -168,9 +168,8 @@ def test_leave_one_object_out_cells_give_each_methods_range():
 
 
 def test_scored_affordances_need_both_classes_of_object():
-    objects = np.array(["a", "b"])
     labels = {"all": np.array([1, 1], bool), "none": np.array([0, 0], bool), "one": np.array([1, 0], bool)}
-    assert tr.scored_affordances(labels, objects) == ["one"]
+    assert tr.scored_affordances(labels) == ["one"]
 
 
 def test_grouped_folds_keep_objects_whole():
