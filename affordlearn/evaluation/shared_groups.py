@@ -17,32 +17,21 @@ from affordlearn.evaluation.metrics import roc_auc
 from affordlearn.evaluation.splits import plan_affordance
 
 
-def grouped_folds(domain: np.ndarray, groups: np.ndarray, n_folds: int) -> np.ndarray:
+def grouped_folds(domain: np.ndarray, groups: np.ndarray, n_folds: int, seed: int | None = None) -> np.ndarray:
     """Fold id of every sample: whole groups (objects) per fold, each domain spread over the folds.
 
-    Deterministic: within each domain the groups, in sorted order, are dealt round-robin to the
-    folds, largest first, so every fold holds objects of both domains when each has >= n_folds.
+    Within each domain the groups are dealt round-robin to the folds: without ``seed`` in sorted
+    order, largest first (deterministic; every fold holds objects of both domains when each has
+    >= n_folds), with ``seed`` in a random order seeded from it.
     """
     domain = np.asarray(domain)
     groups = np.asarray(groups).astype(str)
+    rng = None if seed is None else np.random.default_rng(int(seed))
     fold = np.full(domain.shape[0], -1, dtype=np.int64)
     for d in np.unique(domain):
         names, sizes = np.unique(groups[domain == d], return_counts=True)
-        order = np.lexsort((names, -sizes))
+        order = np.lexsort((names, -sizes)) if rng is None else rng.permutation(names.size)
         for i, g in enumerate(names[order]):
-            fold[(domain == d) & (groups == g)] = i % n_folds
-    return fold
-
-
-def shuffled_grouped_folds(domain: np.ndarray, groups: np.ndarray, n_folds: int, seed: int) -> np.ndarray:
-    """:func:`grouped_folds` with each domain's groups dealt in a seeded random order instead of by size."""
-    domain = np.asarray(domain)
-    groups = np.asarray(groups).astype(str)
-    rng = np.random.default_rng(int(seed))
-    fold = np.full(domain.shape[0], -1, dtype=np.int64)
-    for d in np.unique(domain):
-        names = np.unique(groups[domain == d])
-        for i, g in enumerate(names[rng.permutation(names.size)]):
             fold[(domain == d) & (groups == g)] = i % n_folds
     return fold
 
@@ -85,7 +74,7 @@ def domain_shift_frame(
     Returns a DataFrame with group, columns, auc and auc_max, one row per group in the given
     order, then ``all``. Each AUC is out-of-fold over object-grouped folds; with ``n_layouts`` > 1
     it is measured on that many fold layouts (the first :func:`grouped_folds`' deterministic one,
-    the others :func:`shuffled_grouped_folds` seeded from ``seed``): ``auc`` is their mean and
+    the others :func:`grouped_folds` seeded from ``seed``): ``auc`` is their mean and
     ``auc_max`` the highest. With ten real objects one layout's AUC moves by a few hundredths,
     enough to carry a group across a fixed bound; ``auc_max`` is the conservative reading.
     """
@@ -95,7 +84,7 @@ def domain_shift_frame(
     if int(n_layouts) < 1:
         raise ValueError(f"need at least one fold layout, got {n_layouts}")
     layouts = [grouped_folds(domain, groups, n_folds)]
-    layouts += [shuffled_grouped_folds(domain, groups, n_folds, int(seed) + k) for k in range(1, int(n_layouts))]
+    layouts += [grouped_folds(domain, groups, n_folds, int(seed) + k) for k in range(1, int(n_layouts))]
     columns = list(feature_groups) + [("all", 0, X.shape[1])]
     rows = []
     for name, start, stop in columns:

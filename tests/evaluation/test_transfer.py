@@ -210,7 +210,7 @@ def test_domain_shift_over_fold_layouts_reports_mean_and_highest():
     X = np.vstack([X_a, X_b])
     domain = np.r_[np.zeros(60, bool), np.ones(60, bool)]
     groups = np.r_[groups_a.astype(str), groups_b.astype(str)]
-    folds = [sg.grouped_folds(domain, groups, 5)] + [sg.shuffled_grouped_folds(domain, groups, 5, 11 + k)
+    folds = [sg.grouped_folds(domain, groups, 5)] + [sg.grouped_folds(domain, groups, 5, 11 + k)
                                                       for k in range(1, 6)]
     moved = [sg.domain_shift_auc(X[:, 2:4], domain, f) for f in folds]
     row = many.set_index("group").loc["moved"]
@@ -225,14 +225,14 @@ def test_domain_shift_over_fold_layouts_reports_mean_and_highest():
 def test_shuffled_grouped_folds_keep_objects_whole_and_both_domains_in_every_fold():
     domain = np.r_[np.zeros(40, bool), np.ones(20, bool)]
     groups = np.r_[np.repeat(np.arange(20), 2), np.repeat(np.arange(10), 2) + 100].astype(str)
-    a = sg.shuffled_grouped_folds(domain, groups, 5, seed=1)
+    a = sg.grouped_folds(domain, groups, 5, seed=1)
     for g in np.unique(groups):
         assert np.unique(a[groups == g]).size == 1
     for f in range(5):
         assert {True, False} <= set(domain[a == f])
         assert (domain[a == f]).sum() == 4 and (~domain[a == f]).sum() == 8  # 2 real and 4 synthetic objects
-    np.testing.assert_array_equal(a, sg.shuffled_grouped_folds(domain, groups, 5, seed=1))
-    assert not np.array_equal(a, sg.shuffled_grouped_folds(domain, groups, 5, seed=2))
+    np.testing.assert_array_equal(a, sg.grouped_folds(domain, groups, 5, seed=1))
+    assert not np.array_equal(a, sg.grouped_folds(domain, groups, 5, seed=2))
 
 
 def test_shared_groups_keep_the_groups_the_domains_share():
