@@ -354,6 +354,21 @@ def read_model(train, affordance: str, names: Sequence[str]) -> dict[str, np.nda
         raise AffordlearnError(f"{path}: cannot read ({err})") from err
 
 
+def read_models(train, affordances: Sequence[str], names: Sequence[str],
+                captures: np.ndarray | None = None) -> dict[str, dict[str, np.ndarray]]:
+    """affordance -> the named arrays of its model file, for each affordance that has one; with
+    ``captures`` each file's ``captures`` array must equal them (the features it was trained on)."""
+    models = {}
+    for affordance in affordances:
+        model = read_model(train, affordance, names)
+        if model is None:
+            continue
+        if captures is not None and not np.array_equal(model["captures"].astype(str), captures):
+            raise AffordlearnError(f"{model_path(train, affordance)}: captures differ from the features it names")
+        models[affordance] = model
+    return models
+
+
 def load_transforms(train, affordance: str, n_columns: int) -> np.ndarray | None:
     """The 25 x d x D transforms of one affordance, or None when it has no model file.
 
@@ -428,10 +443,6 @@ def write_per_split(folder: Path, per_split: pd.DataFrame) -> None:
     per_split.to_csv(folder / "per_split.csv", index=False, float_format="%.6g")
 
 
-def read_per_split(evaluate) -> pd.DataFrame:
-    return pd.read_csv(evaluate.file("per_split.csv"))
-
-
 # --------------------------------------------------------------------------------------------
 # evaluate, transfer, predict: fitted/<method>/<affordance>.npz (evaluation/methods.py's states)
 
@@ -463,16 +474,6 @@ def read_fitted(artifact, method: str, affordance: str) -> dict[int, dict[str, n
     except (ValueError, OSError) as err:
         raise AffordlearnError(f"{path}: cannot read ({err})") from err
     return dict(sorted(states.items()))
-
-
-def write_frame(path: Path, frame: pd.DataFrame, index: bool = False) -> None:
-    """A table (table1.csv, ablation.csv, ...) with the project's float format."""
-    frame.to_csv(path, index=index, float_format="%.6g")
-
-
-def read_affordance_rows(path: Path) -> list[str]:
-    """The ``affordance`` column of a table written by an analysis stage, in its order."""
-    return list(pd.read_csv(path)["affordance"].astype(str))
 
 
 #: The tables the reporting code (report, seeds, readme-tables) reads from other stages' artifacts.

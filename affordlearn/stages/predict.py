@@ -33,14 +33,14 @@ from affordlearn.capture.io import read_rgb, write_png
 from affordlearn.errors import AffordlearnError
 from affordlearn.evaluation import methods as mt
 from affordlearn.stages._common import hydra_stage
+from affordlearn.pipeline import rig_overrides
 from affordlearn.stages._new_captures import (
+    MODEL_ARRAYS,
     baselines_source,
     domain_shift,
     load_batch,
     mean_score,
-    read_models,
     split_scores,
-    rig_overrides,
 )
 
 log = logging.getLogger("affordlearn.predict")
@@ -91,7 +91,7 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
     except ValueError as err:
         raise AffordlearnError(str(err)) from None
     train = resolve_model(cfg)
-    batch, features, new = load_batch(cfg, train)
+    batch, new = load_batch(cfg, train)
     evaluate = baselines_source(cfg, train) if method in mt.BASELINES else None
     threshold = mt.METHODS[method].threshold
     config = {"method": method, "evaluate": OmegaConf.to_container(cfg.evaluate, resolve=True),
@@ -100,7 +100,7 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
 
     def build(out: artifacts.Staging) -> None:
         affordances = list(train.config.get("affordances", []))
-        models = read_models(train, affordances, batch.labels["capture"].astype(str).to_numpy())
+        models = files.read_models(train, affordances, MODEL_ARRAYS, batch.labels["capture"].astype(str).to_numpy())
         for affordance in affordances:
             if affordance not in models:
                 out.skip(affordance, "no model (not trainable in the train artifact)")
@@ -108,7 +108,7 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
             raise AffordlearnError(f"{new.path / 'features.npz'}: method=lmca_shared chooses its feature groups "
                                    f"against the batch and needs at least 2 captures, got {batch.X_new.shape[0]}")
         shift = domain_shift(cfg, batch) if method == "lmca_shared" else None
-        by_split, _ = split_scores(cfg, out, method, batch, train, evaluate, models, shift)
+        by_split = split_scores(cfg, out, method, batch, train, evaluate, models, shift)
         if not by_split:
             raise AffordlearnError(f"{train.path}: method={method} could not score (see the manifest's notes)")
         n = batch.X_new.shape[0]
