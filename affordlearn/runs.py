@@ -217,9 +217,14 @@ def _transfer_scope(transfer: artifacts.Artifact) -> str:
 
 
 def transfer_average_section(transfer: artifacts.Artifact) -> str:
-    """The transfer table's Average row, with the sentence saying what it was scored on."""
-    return (_transfer_scope(transfer) + " Cells: mean F1 / ROC AUC (accuracy %) [F1 \u00b1 corrected SE].\n\n"
+    """The transfer table's Average row, with the sentence saying what it was scored on, and the
+    Average row of the same table per object (each object judged by the mean over its views)."""
+    text = (_transfer_scope(transfer) + " Cells: mean F1 / ROC AUC (accuracy %) [F1 \u00b1 corrected SE].\n\n"
             + average_rows(transfer.file("transfer.md").read_text()))
+    if (transfer.path / "transfer_objects.md").is_file():
+        text += ("\nPer object (each real object's score the mean over its views):\n\n"
+                 + average_rows(transfer.file("transfer_objects.md").read_text()))
+    return text
 
 
 def transfer_section(transfer: artifacts.Artifact) -> str:

@@ -193,7 +193,8 @@ def add_split_uncertainty(table: pd.DataFrame, per_split: pd.DataFrame, methods:
     return table
 
 
-def transfer_cells(table: pd.DataFrame, methods: Sequence[str]) -> tuple[list[str], list[list[Cell]]]:
+def transfer_cells(table: pd.DataFrame, methods: Sequence[str],
+                   unit: str = "captures") -> tuple[list[str], list[list[Cell]]]:
     """Header and cells: per method "F1 / AUC (accuracy %)", label-blind "F1 (accuracy %)".
 
     With the split models' scores (:func:`add_split_uncertainty`) a method's cell adds
@@ -209,13 +210,40 @@ def transfer_cells(table: pd.DataFrame, methods: Sequence[str]) -> tuple[list[st
         mark = row.get(f"{m}_vs_lmca_mark", "")
         return Cell(text, bold=m in best_methods(row, [*methods, *BLIND]), mark=mark if isinstance(mark, str) else "")
 
-    header, body = method_cells(table, methods, "Affordance (pos, neg captures)", lambda row: "**Average**"
+    header, body = method_cells(table, methods, f"Affordance (pos, neg {unit})", lambda row: "**Average**"
                                 if row["affordance"] == "average" else f"{display_name(str(row['affordance']))} "
                                 f"({int(row['positives'])}, {int(row['negatives'])})", cell)
     for (_, row), cells in zip(table.iterrows(), body):
         best = best_methods(row, [*methods, *BLIND])
         cells += [Cell(f"{row[f'{b}_f1']:.2f} ({100 * row[f'{b}_accuracy']:.0f})", bold=b in best) for b in BLIND]
     return header + list(BLIND.values()), body
+
+
+def pooled_by_object(long: pd.DataFrame, thresholds: Mapping[str, float]) -> tuple[
+        dict[str, np.ndarray], np.ndarray, dict[str, dict[str, np.ndarray]]]:
+    """An object judged by all its views: its score is the mean of its captures' scores
+    (:func:`affordlearn.analysis.per_object.per_object_scores`), its label the object's.
+
+    Parameters
+    ----------
+    long : DataFrame of capture, object, affordance, method, score, y_true (scores.csv's rows)
+    thresholds : method -> threshold
+
+    Returns
+    -------
+    (labels, objects, scores) as :func:`transfer_frame` takes them, one entry per real object (sorted).
+    """
+    from affordlearn.analysis.per_object import per_object_scores
+
+    pooled = per_object_scores(long, dict(thresholds)).sort_values(["object"], kind="stable")
+    objects = np.array(sorted(pooled["object"].astype(str).unique()))
+    first = pooled[pooled["method"] == pooled["method"].iloc[0]]
+    labels = {a: rows.set_index("object").loc[objects, "y_true"].to_numpy(bool)
+              for a, rows in first.groupby("affordance", sort=False)}
+    scores = {m: {a: rows.set_index("object").loc[objects, "score"].to_numpy(float)
+                  for a, rows in by_method.groupby("affordance", sort=False)}
+              for m, by_method in pooled.groupby("method", sort=False)}
+    return labels, objects, scores
 
 
 def per_object_frame(

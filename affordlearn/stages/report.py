@@ -287,6 +287,12 @@ def _one_transfer(transfer: artifacts.Artifact, trained_on: str, figures: _Figur
     blocks.append(figures.of(transfer, "figures/transfer.png", keyed=True, caption=
                              "Per affordance: ROC AUC of each method's score on the real captures (top) and F1 "
                              "beside always answering yes (bottom)"))
+    if (transfer.path / "transfer_objects.md").exists():
+        blocks.append(doc.paragraph(
+            "Each real object judged by all its views, as a robot that walked round it would: its score is the mean "
+            "of its captures' scores, and F1 / ROC AUC are over the objects (positives and negatives count objects):"))
+        blocks.append(doc.table(transfer.file("transfer_objects.md").read_text(),
+                                "Synthetic to real, per object (all its views)"))
     blocks.append(doc.heading("Across objects", 3))
     blocks.append(doc.paragraph(
         "Every view of an object shares its labels, so generality is judged per object: F1 (accuracy %) over each "

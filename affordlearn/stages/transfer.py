@@ -125,7 +125,11 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
         long = [{"capture": c, "object": o, "affordance": a, "method": m, "score": float(scores[m][a][i]),
                  "predicted": int(predicted[m][a][i]), "y_true": int(y_real[a][i])}
                 for m in methods_run for a in scored for i, (c, o) in enumerate(zip(batch.new_captures, objects))]
-        pd.DataFrame(long).to_csv(out.dir / "scores.csv", index=False, float_format="%.6g")
+        long = pd.DataFrame(long)
+        long.to_csv(out.dir / "scores.csv", index=False, float_format="%.6g")
+        # an object judged by all its views (the mean of their scores): the same table, one row per object
+        by_object = tr.transfer_frame(*tr.pooled_by_object(long, thresholds), thresholds)
+        write_table(out.dir, "transfer_objects", by_object, tr.transfer_cells(by_object, methods_run, unit="objects"))
 
         from affordlearn.analysis.figures import domain_shift_bars, transfer_auc_bars
 
@@ -144,6 +148,9 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
                        "accuracy": round(float(average[f"{m}_accuracy"]), 4)} for m in [*methods_run, *tr.BLIND]}
         out.note("captures", str(Path(str(cfg.captures)).expanduser().resolve()))
         out.note("average", summary)
+        by_object_average = by_object[by_object["affordance"] == "average"].iloc[0]
+        out.note("average_per_object", {m: {"f1": round(float(by_object_average[f"{m}_f1"]), 4),
+                                            "auc": round(float(by_object_average[f"{m}_auc"]), 4)} for m in methods_run})
         out.note("timing_seconds", {**seconds, "total": round(time.perf_counter() - started, 2), "n_jobs": int(cfg.n_jobs)})
         out.count(captures=int(n), objects=int(np.unique(objects).size), affordances=len(scored))
         log.info("transfer: %d captures of %d objects, %d affordances; mean AUC / F1: %s; always-positive F1 %.3f",

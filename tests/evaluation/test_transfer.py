@@ -258,3 +258,19 @@ def test_group_columns_mark_exactly_the_named_groups():
     assert sg.group_columns(groups, ["hog", "volume", "fpfh"], 8).all()
 
 
+
+
+def test_pooled_by_object_gives_each_object_the_mean_of_its_views():
+    long = pd.DataFrame({"capture": ["A1", "A2", "B1", "B2", "C1"] * 2,
+                         "object": ["A", "A", "B", "B", "C"] * 2,
+                         "affordance": ["hanging"] * 5 + ["stirring"] * 5, "method": "lmca",
+                         "score": [0.9, 0.3, 0.2, 0.4, 0.7, 0.1, 0.2, 0.8, 0.6, 0.3],
+                         "y_true": [1, 1, 0, 0, 1, 0, 0, 1, 1, 0]})
+    labels, objects, scores = tr.pooled_by_object(long, {"lmca": 0.5})
+    assert objects.tolist() == ["A", "B", "C"] and list(labels) == ["hanging", "stirring"]
+    assert labels["hanging"].tolist() == [True, False, True] and labels["stirring"].tolist() == [False, True, False]
+    assert scores["lmca"]["hanging"] == pytest.approx([0.6, 0.3, 0.7])
+    assert scores["lmca"]["stirring"] == pytest.approx([0.15, 0.7, 0.3])
+    table = tr.transfer_frame(labels, objects, scores, {"lmca": 0.5}).set_index("affordance")
+    assert table.loc["hanging", "lmca_auc"] == 1.0 and table.loc["hanging", "lmca_f1"] == 1.0
+    assert table.loc["stirring", "positives"] == 1 and table.loc["stirring", "lmca_auc"] == 1.0

@@ -80,6 +80,9 @@ def test_synthetic_to_real_section(pipeline, artifact, tmp_path):
         (out.dir / "transfer.md").write_text("| Affordance | LMCA-R |\n|:--|--:|\n| Tool (5, 5) | 0.91 / 0.97 (90) |\n"
                                                 "| **Average** | 0.91 / 0.97 (90) |\n")
         (out.dir / "per_object.md").write_text("| Object | LMCA-R |\n|:--|--:|\n| Saw (14, 5) | 0.80 (88) |\n")
+        (out.dir / "transfer_objects.md").write_text("| Affordance (pos, neg objects) | LMCA-R |\n|:--|--:|\n"
+                                                     "| Tool (1, 1) | 1.00 / 1.00 (100) |\n"
+                                                     "| **Average** | 0.95 / 0.99 (95) |\n")
         (out.dir / "leave_one_object_out.md").write_text("| Left out | LMCA-R |\n|:--|--:|\n| Saw (2) | 0.812 |\n")
         (out.dir / "leave_one_object_out.csv").write_text("left_out,affordances,lmca_auc\nnone,2,0.8\n"
                                                           "Saw,2,0.812\nMug,1,0.75\n")
@@ -106,8 +109,12 @@ def test_synthetic_to_real_section(pipeline, artifact, tmp_path):
     assert transfer.file("transfer.md").read_text() in sections["transfer"]
     # the README's headline: the same table's header and Average row only
     table = transfer.file("transfer.md").read_text().splitlines()
-    assert sections["transfer-average"].endswith(
-        "\n".join([*table[:2], next(line for line in table if line.startswith("| **Average**"))]) + "\n")
+    average = sections["transfer-average"]
+    assert "\n".join([*table[:2], next(line for line in table if line.startswith("| **Average**"))]) in average
+    # and beside it the same table per object (each object's score the mean over its views)
+    assert average.endswith("Per object (each real object's score the mean over its views):\n\n"
+                            "| Affordance (pos, neg objects) | LMCA-R |\n|:--|--:|\n| **Average** | 0.95 / 0.99 (95) |\n")
+    assert "| Tool (1, 1) | 1.00 / 1.00 (100) |" in md and "judged by all its views" in md
     assert "10 real captures of 2 objects" in sections["transfer-average"]
     # then how far one object moves the mean: the range over the objects left out, not the "none" row
     assert sections["transfer"].endswith("With each of the 2 real objects left out in turn, the mean AUC ranges "

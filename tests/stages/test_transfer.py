@@ -13,6 +13,7 @@ import _evaluation_fakes as fakes  # noqa: E402
 from affordlearn import artifacts  # noqa: E402
 from affordlearn.config_check import ConfigError, check_config  # noqa: E402
 from affordlearn.errors import AffordlearnError  # noqa: E402
+from affordlearn.evaluation.metrics import roc_auc  # noqa: E402
 from affordlearn.evaluation.splits import plan_affordance  # noqa: E402
 from affordlearn.stages import transfer  # noqa: E402
 from affordlearn.evaluation.shared_groups import grouped_jobs  # noqa: E402
@@ -101,6 +102,22 @@ def test_transfer_scores_every_method_on_the_real_captures(trained, tmp_path, mo
     low, high = result.manifest["notes"]["leave_one_object_out"]["lmca"]
     assert low == pytest.approx(robust["lmca_auc"].iloc[1:].min(), abs=1e-4) and low <= high
     assert "Range, one object left out" in (result.path / "leave_one_object_out.md").read_text()
+    # each real object judged by all its views: per object, the mean of its captures' scores, ranked and
+    # thresholded as the captures are (known answer from scores.csv)
+    by_object = pd.read_csv(result.path / "transfer_objects.csv").set_index("affordance")
+    assert list(by_object.index) == ["stirring", "pouring", "average"]
+    assert by_object.loc["stirring", "positives"] + by_object.loc["stirring", "negatives"] == 24
+    for method in transfer_methods:
+        for affordance in ("stirring", "pouring"):
+            rows = scores[(scores["method"] == method) & (scores["affordance"] == affordance)]
+            pooled = rows.groupby("object").agg(score=("score", "mean"), y=("y_true", "first"))
+            if method == "knn":  # its vote shares take a few values: objects tie, and scores.csv's 6 digits
+                continue         # break float-level ties differently than the stage's exact means did
+            assert by_object.loc[affordance, f"{method}_auc"] == pytest.approx(
+                roc_auc(pooled["y"].to_numpy(bool), pooled["score"].to_numpy()), abs=1e-5), (method, affordance)
+        assert result.manifest["notes"]["average_per_object"][method]["auc"] == pytest.approx(
+            by_object.loc["average", f"{method}_auc"], abs=1e-4)
+    assert "Affordance (pos, neg objects)" in (result.path / "transfer_objects.md").read_text()
     shift = pd.read_csv(result.path / "domain_shift.csv")
     assert list(shift["group"]) == ["volume", "shape_primitive", "hog", "all"]
     assert shift["auc"].between(0, 1).all()
@@ -111,7 +128,8 @@ def test_transfer_scores_every_method_on_the_real_captures(trained, tmp_path, mo
     assert result.manifest["notes"]["fitted_knn"].startswith("fitted here")
     # the same inputs give the same bytes
     first = {name: (result.path / name).read_bytes() for name in ("scores.csv", "transfer.csv", "transfer_splits.csv",
-                                                                  "domain_shift.csv", "leave_one_object_out.csv")}
+                                                                  "domain_shift.csv", "leave_one_object_out.csv",
+                                                                  "transfer_objects.csv")}
     again = transfer.run(fakes.compose("transfer", outputs, [*overrides, "force=true"]))
     assert again.key == result.key
     assert {name: (again.path / name).read_bytes() for name in first} == first
