@@ -1,7 +1,8 @@
 """The extract pipeline: ingest -> segment -> features on one folder of captures, with one config.
 
 ``affordlearn extract`` (stages/extract.py) is :func:`extract`; predict and transfer call it on new
-captures. This is the one library module that runs stages (ingest's, segment's and features' ``run``).
+captures. It runs ingest (capture/ingest.py), segment (stages/segment.py's ``run``) and features
+(features/featurise.py).
 
 Each sub-stage hashes only its own config section into its key, so the artifacts are the same
 ones `affordlearn ingest`, `affordlearn segment` and `affordlearn features` would make (and
@@ -40,10 +41,12 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 from affordlearn import artifacts, files
 from affordlearn.capture.io import read_rgb, write_png
 from affordlearn.errors import AffordlearnError
+from affordlearn.capture.ingest import ingest
+from affordlearn.features import featurise
 from affordlearn.features.vector import FeatureParams
 from affordlearn.parallel import parallel_map
 from affordlearn.sheets import tile_grid
-from affordlearn.stages import features, ingest, segment
+from affordlearn.stages import segment
 from affordlearn.stages._common import CONF_DIR, shard_of
 
 log = logging.getLogger("affordlearn.extract")
@@ -78,9 +81,9 @@ def extract(cfg: DictConfig) -> artifacts.Artifact:
         raise AffordlearnError(f"shards={shards}: must be at least 1")
     if shards == 1 and cfg.get("shard") is None:
         art = None
-        for name, stage in (("ingest", ingest), ("segment", segment), ("features", features)):
+        for name, run in (("ingest", ingest), ("segment", segment.run), ("features", featurise.featurise)):
             started = time.perf_counter()
-            art = stage.run(cfg)
+            art = run(cfg)
             log.info("extract: %s -> %s (%.1f s)", name, art.path, time.perf_counter() - started)
             with open_dict(cfg):
                 cfg.inputs[name] = art.key  # the next stage reads exactly this artifact
@@ -88,7 +91,7 @@ def extract(cfg: DictConfig) -> artifacts.Artifact:
 
     outputs_root = cfg.get("outputs_root", "outputs")
     with outputs_lock(outputs_root):
-        ing = ingest.run(cfg)
+        ing = ingest(cfg)
         # the shard's rows (enough batches for every shard) are checked before the models are fitted
         first = OmegaConf.merge(cfg, {"shard": 0}) if cfg.get("shard") is None else cfg
         shard_of(first, len(files.read_index(ing)[0]))
@@ -158,7 +161,7 @@ def run_shard(cfg: DictConfig, index: int) -> tuple[artifacts.Artifact, artifact
         cfg.shard = index
     started = time.perf_counter()
     seg = segment.run(cfg)
-    feats = features.run(_pinned(cfg, segment=seg.key))
+    feats = featurise.featurise(_pinned(cfg, segment=seg.key))
     shard = seg.config["shard"]
     log.info("extract shard %d/%d (index rows %d-%d): %d captures -> %s (%.1f s)", index, shard["of"],
              shard["rows"][0], shard["rows"][1] - 1, int(feats.manifest.get("counts", {}).get("captures", 0)),
@@ -178,7 +181,7 @@ def _sample_description(task: dict):
         rgb = read_rgb(task["segment"]["rgb"])
     except AffordlearnError as err:
         return str(err)
-    return features.describe_arrays(res["xyz"], res["pixel"], res["plane"], rgb, res["mask"], task["params"],
+    return featurise.describe_arrays(res["xyz"], res["pixel"], res["plane"], rgb, res["mask"], task["params"],
                                     task["seed"], task["segment"]["depth"])
 
 
@@ -191,15 +194,15 @@ def fit_feature_models(cfg: DictConfig, ing: artifacts.Artifact) -> artifacts.Ar
     """
     rows, root = files.read_index(ing)
     seed = int(cfg.seed)
-    sample = features.fit_sample_rows(len(rows), cfg.features.get("fit_sample"), seed)
-    folder, synth_inputs = features.material_folder(cfg)
+    sample = featurise.fit_sample_rows(len(rows), cfg.features.get("fit_sample"), seed)
+    folder, synth_inputs = featurise.material_folder(cfg)
     params = FeatureParams.from_config(cfg.features)
     tasks, _ = segment.capture_tasks(cfg, segment.ingest_intrinsics(ing), [rows[i] for i in sample], root)
     config = {"segment": cfg.segment, "features": cfg.features, "seed": seed,
               "material_folder": str(folder) if "synth" not in synth_inputs else None}
 
     def build(out: artifacts.Staging) -> None:
-        embedder, reason = features.load_embedder_from_config(cfg)
+        embedder, reason = featurise.load_embedder_from_config(cfg)
         work = [{"segment": t, "params": params, "seed": seed} for t in tasks]
         results = parallel_map(_sample_description, work, n_jobs=int(cfg.n_jobs), desc="fit sample")
         descs, used = [], []
@@ -211,7 +214,7 @@ def fit_feature_models(cfg: DictConfig, ing: artifacts.Artifact) -> artifacts.Ar
                 used.append(task["capture"])
         if not descs:
             raise AffordlearnError(f"{ing.path}: no capture of the fit sample could be featurised")
-        models = features.fit_models(descs, folder, params, cfg, embedder, reason, out)
+        models = featurise.fit_models(descs, folder, params, cfg, embedder, reason, out)
         files.save_codebooks(out.dir / "codebooks.npz", models.codebooks)
         models.material.save_npz(out.dir / "material_model.npz")
         (out.dir / "sample.csv").write_text("capture\n" + "".join(f"{c}\n" for c in used))

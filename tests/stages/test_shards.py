@@ -60,12 +60,12 @@ def test_merge_of_shards_is_byte_identical_to_the_unsharded_extract(runs):
 #: it writes argv[1] and sleeps, so the test can SIGKILL it mid-run at a known point
 STALLING_SHARD = """
 import pathlib, sys, time
-from affordlearn.stages import features
+from affordlearn.features import featurise
 signal_file, overrides = pathlib.Path(sys.argv[1]), sys.argv[2:]  # the CLI rewrites sys.argv
 def stall(*args, **kwargs):
     signal_file.write_text("featurising")
     time.sleep(600)
-features.describe_one = stall
+featurise.describe_one = stall
 from affordlearn.cli import main
 main(["extract", *overrides])
 """
