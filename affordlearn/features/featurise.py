@@ -8,7 +8,7 @@ model exists), ``codes/<capture>.npz``, ``codebooks.npz``, ``material_model.npz`
 
 ``features.reuse_models_from=<key>`` loads the codebooks and the material model of that
 features artifact instead of fitting them, so new captures are featurised exactly like the
-training data (:func:`load_feature_models`, :func:`affordlearn.features.vector.featurise_capture`).
+training data (:func:`load_feature_models`).
 """
 
 from __future__ import annotations

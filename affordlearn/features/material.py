@@ -406,19 +406,13 @@ class MaterialClassifier:
         return model
 
 
-def cross_val_accuracy(folder: str | Path, seed: int, embedder=None, n_splits: int = 5,
-                       **params) -> float:
-    """Mean stratified ``n_splits``-fold accuracy of the material classifier on an image folder.
+def cross_val_fold_accuracies(folder: str | Path, seed: int, embedder=None, n_splits: int = 5,
+                              **params) -> np.ndarray:
+    """Stratified ``n_splits``-fold accuracies of the material classifier on an image folder.
 
     Descriptors and embeddings are computed once; PCA, GMM, scaler and SVMs are refitted on each
     training fold only (nothing is fitted on the test fold).
     """
-    return float(np.mean(cross_val_fold_accuracies(folder, seed, embedder, n_splits, **params)))
-
-
-def cross_val_fold_accuracies(folder: str | Path, seed: int, embedder=None, n_splits: int = 5,
-                              **params) -> np.ndarray:
-    """Per-fold accuracies behind :func:`cross_val_accuracy`."""
     images, labels, _ = read_material_folder(folder)
     labels = np.array(labels)
     template = MaterialClassifier(**params)

@@ -9,8 +9,6 @@ descriptors of all captures (without labels):
 2. :func:`fit_codebooks` fits the FPFH and HoG codebooks on the pooled descriptors (or they are
    loaded from an earlier features artifact), and :func:`assemble_vector` turns one description
    plus its material scores into the vector and the per-point codes.
-
-:func:`featurise_capture` does both for one new capture with given models (``predict``).
 """
 
 from __future__ import annotations
@@ -295,36 +293,3 @@ def assemble_vector(
     # Degenerate clouds (a flat object: zero-volume hull) give zeros, never NaN.
     x[~np.isfinite(x)] = 0.0
     return x, codes
-
-
-def featurise_capture(
-    xyz: np.ndarray,
-    pixel: np.ndarray,
-    plane: np.ndarray,
-    rgb: np.ndarray,
-    mask: np.ndarray,
-    params: FeatureParams,
-    codebooks: Mapping[str, np.ndarray],
-    material,
-    embedder=None,
-    seed: int = 0,
-) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray | None]:
-    """Both passes for one capture with given models (``predict`` featurises new captures so).
-
-    Parameters
-    ----------
-    material : MaterialClassifier
-        Fitted; its scores fill the paper's material columns (``MATERIAL_GROUP_CLASSES``).
-    embedder : CnnEmbedder, optional
-        When given, the crop's CNN embedding is returned and passed to the classifier.
-
-    Returns
-    -------
-    x : ndarray (D,), codes : dict name -> (n,) int16, embedding : ndarray (E,) or None
-    """
-    desc = describe_capture(xyz, pixel, plane, rgb, mask, params, seed)
-    embedding = embedder.embed([desc.crop]) if embedder is not None else None
-    scores = material.group_scores([desc.crop], embedding if material.used_cnn_ else None)[0]
-    groups = group_table(params, len(MATERIAL_GROUP_CLASSES))
-    x, codes = assemble_vector(desc, codebooks, scores, groups, params)
-    return x, codes, None if embedding is None else embedding[0]

@@ -43,38 +43,3 @@ def valid_depth_m(depth: np.ndarray, depth_scale: float, depth_max_m: float, dep
     z = depth.astype(np.float32) / np.float32(depth_scale)
     z[(depth == 0) | (z > depth_max_m) | (z < depth_min_m)] = np.nan
     return z
-
-
-def backproject_depth(
-    depth: np.ndarray, intrinsics: Mapping[str, float], depth_max_m: float | None = None
-) -> tuple[np.ndarray, np.ndarray]:
-    """Back-project a depth image with the pinhole model.
-
-    Parameters
-    ----------
-    depth : ndarray (H, W) uint16
-        Depth in ``depth_scale`` units per metre; 0 means no reading.
-    intrinsics : mapping
-        As checked by :func:`check_intrinsics`.
-    depth_max_m : float, optional
-        Readings beyond it count as missing (default: the intrinsics' ``depth_max_m``).
-
-    Returns
-    -------
-    xyz : ndarray (n, 3) float32
-        Points in the camera frame (x right, y down, z forward) in metres.
-    pixel : ndarray (n, 2) int32
-        ``(row, col)`` of each point in the depth image, in row-major order.
-    """
-    if depth.ndim != 2:
-        raise AffordlearnError(f"depth image has shape {depth.shape}, expected H x W")
-    k = intrinsics
-    zmax = float(k["depth_max_m"] if depth_max_m is None else depth_max_m)
-    z = valid_depth_m(depth, float(k["depth_scale"]), zmax)
-    rows, cols = np.nonzero(np.isfinite(z))
-    zz = z[rows, cols]
-    x = (cols.astype(np.float32) - np.float32(k["cx"])) * zz / np.float32(k["fx"])
-    y = (rows.astype(np.float32) - np.float32(k["cy"])) * zz / np.float32(k["fy"])
-    xyz = np.stack([x, y, zz], axis=1).astype(np.float32)
-    pixel = np.stack([rows, cols], axis=1).astype(np.int32)
-    return xyz, pixel

@@ -62,33 +62,6 @@ def voxel_clusters(xyz: np.ndarray, voxel_m: float, min_points: int = 1) -> np.n
     return labels
 
 
-def cluster_nearest_centre(
-    labels: np.ndarray, pixel: np.ndarray, centre_rc: tuple[float, float]
-) -> int:
-    """Label of the cluster whose pixel centroid lies nearest the image centre (-1 if none).
-
-    Parameters
-    ----------
-    labels : ndarray (n,)
-        Cluster labels, -1 = noise.
-    pixel : ndarray (n, 2)
-        ``(row, col)`` of each point.
-    centre_rc : (float, float)
-        Image centre as (row, col).
-    """
-    valid = labels >= 0
-    if not valid.any():
-        return -1
-    lab = labels[valid]
-    n = lab.max() + 1
-    counts = np.bincount(lab, minlength=n).astype(np.float64)
-    present = counts > 0
-    mean_r = np.bincount(lab, weights=pixel[valid, 0], minlength=n)[present] / counts[present]
-    mean_c = np.bincount(lab, weights=pixel[valid, 1], minlength=n)[present] / counts[present]
-    dist = np.hypot(mean_r - centre_rc[0], mean_c - centre_rc[1])
-    return int(np.nonzero(present)[0][np.argmin(dist)])
-
-
 def isolated_points(xyz: np.ndarray, voxel_m: float, min_neighbours: int) -> np.ndarray:
     """True for points with fewer than ``min_neighbours`` other points in the 3 x 3 x 3 voxels
     of edge ``voxel_m`` around their own.

@@ -1,15 +1,16 @@
 """The named feature vector: group table, assembly on rendered captures, bad input."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
-from affordlearn.features.material import MaterialClassifier
+from affordlearn.features.material import MATERIAL_GROUP_CLASSES, MaterialClassifier
 from affordlearn.features.vector import (
     FeatureParams,
     assemble_vector,
     column_names,
     describe_capture,
-    featurise_capture,
     fit_codebooks,
     group_table,
     point_group_names,
@@ -99,13 +100,20 @@ def test_vectors_have_group_widths_finite_values_and_known_geometry(described, m
     np.testing.assert_allclose(dims, [0.15, 0.10, 0.06], atol=0.01)
 
 
+def _vector(seg, rgb, books, material):
+    """Both passes for one capture with given models, as the features stage runs them."""
+    desc = describe_capture(seg.xyz, seg.pixel, seg.plane, rgb, seg.mask, SMALL, seed=0)
+    scores = material.group_scores([desc.crop])[0]
+    return assemble_vector(desc, books, scores, group_table(SMALL, len(MATERIAL_GROUP_CLASSES)), SMALL)
+
+
 def test_same_input_gives_identical_features(captures, material):
     seg, rgb = captures[0]
     descs = [describe_capture(s.xyz, s.pixel, s.plane, r, s.mask, SMALL, seed=0) for s, r in captures]
     books = fit_codebooks(descs, SMALL, seed=0)
-    a = featurise_capture(seg.xyz, seg.pixel, seg.plane, rgb, seg.mask, SMALL, books, material)
-    b = featurise_capture(seg.xyz.copy(), seg.pixel.copy(), seg.plane.copy(), rgb.copy(), seg.mask.copy(),
-                          SMALL, books, material)
+    a = _vector(seg, rgb, books, material)
+    copied = replace(seg, xyz=seg.xyz.copy(), pixel=seg.pixel.copy(), plane=seg.plane.copy(), mask=seg.mask.copy())
+    b = _vector(copied, rgb.copy(), books, material)
     np.testing.assert_array_equal(a[0], b[0])
     for g in a[1]:
         np.testing.assert_array_equal(a[1][g], b[1][g])
@@ -134,12 +142,10 @@ def test_nan_points_and_bad_plane_are_reasons(captures):
 def test_material_group_is_the_papers_six_columns_whatever_the_model_knows(captures, material):
     # A two-class material folder still gives the paper's 6 columns in its order (234 in all with
     # the paper's settings); the classes it has no images of are constant 0 columns.
-    from affordlearn.features.material import MATERIAL_GROUP_CLASSES
-
     seg, rgb = captures[0]
     descs = [describe_capture(s.xyz, s.pixel, s.plane, r, s.mask, SMALL, seed=0) for s, r in captures]
     books = fit_codebooks(descs, SMALL, seed=0)
-    x, _, _ = featurise_capture(seg.xyz, seg.pixel, seg.plane, rgb, seg.mask, SMALL, books, material)
+    x, _ = _vector(seg, rgb, books, material)
     groups = {g.name: g for g in group_table(SMALL, len(MATERIAL_GROUP_CLASSES))}
     assert x.shape == (groups["material"].stop,) and groups["material"].width == 6
     scores = material.decision_scores([descs[0].crop])[0]

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from affordlearn.errors import AffordlearnError
-from affordlearn.geometry.backproject import backproject_depth, check_intrinsics
-from affordlearn.geometry.cluster import cluster_nearest_centre, voxel_clusters
+from affordlearn.geometry.backproject import check_intrinsics
+from affordlearn.geometry.cluster import voxel_clusters
 from affordlearn.geometry.segment import SegmentationError, segment_object
 from affordlearn.geometry.shape import table_aligned_box
 
@@ -23,19 +23,6 @@ def mug_scene():
     truth = np.zeros(depth.shape, np.uint8)
     truth[pixel[:, 0], pixel[:, 1]] = 255
     return depth, truth, plane
-
-
-def test_backprojection_round_trips_pixels():
-    k = check_intrinsics(intrinsics_dict())
-    depth = np.zeros((k["height"].__int__(), int(k["width"])), np.uint16)
-    depth[10, 20] = 800
-    depth[100, 200] = 2000  # beyond depth_max_m = 1.5: missing
-    xyz, pixel = backproject_depth(depth, k)
-    assert pixel.tolist() == [[10, 20]]
-    x, y, z = xyz[0]
-    assert z == pytest.approx(0.8)
-    assert x * k["fx"] / z + k["cx"] == pytest.approx(20, abs=1e-3)
-    assert y * k["fy"] / z + k["cy"] == pytest.approx(10, abs=1e-3)
 
 
 def test_segments_the_object_not_the_table(mug_scene):
@@ -105,5 +92,3 @@ def test_voxel_clusters_separate_gapped_blobs_and_drop_small_ones():
     speck = np.array([[0.5, 0.5, 0.5]])
     labels = voxel_clusters(np.concatenate([a, b, speck]), 0.01, min_points=5)
     assert set(labels[:400]) == {0} and set(labels[400:700]) == {1} and labels[700] == -1
-    pixel = np.concatenate([np.full((400, 2), [10, 10]), np.full((300, 2), [100, 100]), [[0, 0]]])
-    assert cluster_nearest_centre(labels, pixel, (100.0, 100.0)) == 1
