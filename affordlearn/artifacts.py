@@ -76,13 +76,10 @@ class Artifact:
 
 def _plain(obj: Any) -> Any:
     """Turn OmegaConf nodes (and tuples, paths) into plain JSON-able Python objects."""
-    try:
-        from omegaconf import DictConfig, ListConfig, OmegaConf
+    from omegaconf import DictConfig, ListConfig, OmegaConf
 
-        if isinstance(obj, (DictConfig, ListConfig)):
-            return OmegaConf.to_container(obj, resolve=True)
-    except ImportError:  # pragma: no cover
-        pass
+    if isinstance(obj, (DictConfig, ListConfig)):
+        return OmegaConf.to_container(obj, resolve=True)
     if isinstance(obj, Mapping):
         return {str(k): _plain(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
@@ -567,11 +564,9 @@ def _library_versions() -> dict[str, str]:
 
 def _write_hydra_record(folder: Path, cfg: Mapping) -> None:
     """Hydra's own ``.hydra/`` record belongs inside the artifact it produced (SPEC section 2)."""
-    try:
-        from hydra.core.hydra_config import HydraConfig
-        from omegaconf import OmegaConf
-    except ImportError:  # pragma: no cover
-        return
+    from hydra.core.hydra_config import HydraConfig
+    from omegaconf import OmegaConf
+
     hydra_dir = folder / ".hydra"
     hydra_dir.mkdir(exist_ok=True)
     try:
@@ -584,7 +579,7 @@ def _write_hydra_record(folder: Path, cfg: Mapping) -> None:
         (hydra_dir / "hydra.yaml").write_text(OmegaConf.to_yaml(hc))
 
 
-def _clean_stale_staging(stage_root: Path, max_age_s: float = 0.0) -> None:
+def _clean_stale_staging(stage_root: Path) -> None:
     """Remove staging folders of dead runs (their pid no longer exists)."""
     for folder in stage_root.glob(f"{STAGING_PREFIX}*"):
         try:

@@ -76,9 +76,7 @@ def _pinned(cfg: DictConfig, **keys: str) -> DictConfig:
 def extract(cfg: DictConfig) -> artifacts.Artifact:
     """The features artifact of ``cfg.captures`` (sharded with ``shards``/``shard``, above)."""
     cfg = copy.deepcopy(cfg)
-    shards = int(cfg.get("shards", 1))
-    if shards < 1:
-        raise AffordlearnError(f"shards={shards}: must be at least 1")
+    shards = int(cfg.shards)  # config_check.RULES: an integer >= 1
     if shards == 1 and cfg.get("shard") is None:
         art = None
         for name, run in (("ingest", ingest), ("segment", segment.run), ("features", featurise.featurise)):

@@ -46,12 +46,11 @@ def _when(unix: float) -> str:
 
 def inventory(outputs_root: str | Path) -> list[dict]:
     """One row per artifact folder under ``outputs_root``: complete ones and unfinished staging folders."""
-    from affordlearn.stages import STAGES
+    from affordlearn.stages import stage_rank
 
     root = Path(outputs_root)
-    order = {name: i for i, name in enumerate(STAGES)}
     stages = sorted((p.name for p in root.iterdir() if p.is_dir() and not p.name.startswith(".")),
-                    key=lambda s: (order.get(s, len(order)), s)) if root.is_dir() else []
+                    key=lambda s: (stage_rank(s), s)) if root.is_dir() else []
     rows = []
     for stage in stages:
         latest = artifacts.find_latest(root, stage)
@@ -89,10 +88,9 @@ def format_inventory(rows: list[dict]) -> str:
 
 def run_lock(outputs_root: str | Path, report: artifacts.Artifact) -> dict:
     """Every artifact key behind ``report``, by stage, with the dataset, code digests and machine."""
-    from affordlearn.stages import STAGES
+    from affordlearn.stages import stage_rank
 
-    order = {name: i for i, name in enumerate(STAGES)}
-    chain = sorted(artifacts.walk_inputs(outputs_root, [report]), key=lambda a: (order.get(a.stage, len(order)), a.key))
+    chain = sorted(artifacts.walk_inputs(outputs_root, [report]), key=lambda a: (stage_rank(a.stage), a.key))
     by_stage: dict[str, list[str]] = {}
     for art in chain:
         by_stage.setdefault(art.stage, []).append(art.key)

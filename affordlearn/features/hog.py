@@ -16,6 +16,7 @@ import cv2
 import numpy as np
 
 from affordlearn.features.crop import mask_bbox
+from affordlearn.features.image import checked_image_and_mask
 
 CELL_SIZE = 8
 BLOCK_SIZE = 16
@@ -97,12 +98,7 @@ def hog_cell_descriptors(
     descriptors : float32 (n_blocks_kept, 36)
     pixel_blocks : int32 (H, W), only when ``return_pixel_blocks``
     """
-    rgb = np.asarray(rgb)
-    mask = np.asarray(mask, dtype=bool)
-    if rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.dtype != np.uint8:
-        raise ValueError(f"expected a uint8 H x W x 3 RGB image, got {rgb.dtype} {rgb.shape}")
-    if mask.shape != rgb.shape[:2]:
-        raise ValueError(f"image is {rgb.shape[:2]} but mask is {mask.shape}")
+    rgb, mask = checked_image_and_mask(rgb, mask)
     if patch_size % CELL_SIZE or patch_size < BLOCK_SIZE:
         raise ValueError(f"patch_size must be a multiple of {CELL_SIZE} and >= {BLOCK_SIZE}, got {patch_size}")
     patch, mask_fraction = square_object_patch(rgb, mask, patch_size, pad)

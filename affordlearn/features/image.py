@@ -157,6 +157,17 @@ def gradient_magnitudes(gray: np.ndarray) -> list[np.ndarray]:
     return [m1, m2, m3]
 
 
+def checked_image_and_mask(rgb, mask) -> tuple[np.ndarray, np.ndarray]:
+    """``rgb`` as a uint8 H x W x 3 array and ``mask`` as a bool image of its size, or ValueError."""
+    rgb = np.asarray(rgb)
+    mask = np.asarray(mask, dtype=bool)
+    if rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.dtype != np.uint8:
+        raise ValueError(f"expected a uint8 H x W x 3 RGB image, got {rgb.dtype} {rgb.shape}")
+    if mask.shape != rgb.shape[:2]:
+        raise ValueError(f"image is {rgb.shape[:2]} but mask is {mask.shape}")
+    return rgb, mask
+
+
 def _normalised_histogram(codes: np.ndarray, n_bins: int) -> np.ndarray:
     hist = np.bincount(codes.astype(np.int64), minlength=n_bins).astype(np.float64)
     total = hist.sum()
@@ -182,12 +193,7 @@ def pixel_histogram_groups(rgb: np.ndarray, mask: np.ndarray) -> dict[str, tuple
         ``hist`` is float64 summing to 1 (all zeros when the mask is empty); ``codes`` is int16
         (H, W): the bin of each masked pixel, -1 elsewhere.
     """
-    rgb = np.asarray(rgb)
-    mask = np.asarray(mask, dtype=bool)
-    if rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.dtype != np.uint8:
-        raise ValueError(f"expected a uint8 H x W x 3 RGB image, got {rgb.dtype} {rgb.shape}")
-    if mask.shape != rgb.shape[:2]:
-        raise ValueError(f"image is {rgb.shape[:2]} but mask is {mask.shape}")
+    rgb, mask = checked_image_and_mask(rgb, mask)
     height, width = mask.shape
     codes = {name: np.full((height, width), -1, dtype=np.int16) for name in PIXEL_GROUPS}
     out_bins = {name: N_COLORS if name == "color_quantization" else N_GRADIENT_BINS for name in PIXEL_GROUPS}

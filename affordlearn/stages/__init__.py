@@ -17,3 +17,8 @@ STAGES: dict[str, str] = {
     "seeds": "the spread of Table 1's averages over seeds (after make paper-tables-seeds)",
     "report": "one Markdown + HTML report with every table and figure",
 }
+
+
+def stage_rank(stage: str) -> int:
+    """Where ``stage`` comes in :data:`STAGES` (an unknown stage last): the order lists and locks sort by."""
+    return list(STAGES).index(stage) if stage in STAGES else len(STAGES)

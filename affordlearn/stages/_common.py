@@ -146,13 +146,9 @@ def shard_of(cfg: DictConfig, n_rows: int) -> dict | None:
     shard = cfg.get("shard")
     if shard is None:
         return None
-    shards = int(cfg.get("shards", 1))
+    shards, index = int(cfg.shards), int(shard)  # integers (config_check.RULES)
     batch = int(cfg.features.batch) if "features" in cfg else 1
-    try:
-        index = int(shard)
-    except (TypeError, ValueError):
-        raise AffordlearnError(f"shard: '{shard}' is not an integer (0..{shards - 1})") from None
-    if shards < 1 or not 0 <= index < shards:
+    if not 0 <= index < shards:
         raise AffordlearnError(f"shard={shard} shards={shards}: need 0 <= shard < shards")
     batches = -(-n_rows // batch)
     if batches < shards:

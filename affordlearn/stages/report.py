@@ -16,7 +16,7 @@ from affordlearn.analysis import report as doc
 from affordlearn.analysis.seeds import transfer_spread_text
 from affordlearn.errors import AffordlearnError
 from affordlearn.text import display_name
-from affordlearn.stages import STAGES
+from affordlearn.stages import stage_rank
 from affordlearn.stages._analysis import provenance_chain
 from affordlearn.stages._common import hydra_stage
 
@@ -333,8 +333,7 @@ def _capture_folder(outputs_root, art: artifacts.Artifact) -> str | None:
 def _provenance(outputs_root, inputs: dict[str, artifacts.Artifact],
                 train: artifacts.Artifact) -> tuple[list[doc.Block], dict]:
     chain = provenance_chain(outputs_root, inputs.values())
-    order = {name: i for i, name in enumerate(STAGES)}
-    chain.sort(key=lambda a: (order.get(a.stage, len(order)), _finished(a)))
+    chain.sort(key=lambda a: (stage_rank(a.stage), _finished(a)))
     blocks = [doc.heading("6. Provenance: data, configs and artifacts")]
     dataset = _capture_folder(outputs_root, train)  # the training data, never a transfer's real captures
     blocks.append(doc.paragraph(f"Dataset: `{dataset}` ({artifacts.dataset_of(outputs_root, train)})"
