@@ -87,7 +87,7 @@ def extract(cfg: DictConfig) -> artifacts.Artifact:
                 cfg.inputs[name] = art.key  # the next stage reads exactly this artifact
         return art
 
-    outputs_root = cfg.get("outputs_root", "outputs")
+    outputs_root = cfg.outputs_root
     with outputs_lock(outputs_root):
         ing = ingest(cfg)
         # the shard's rows (enough batches for every shard) are checked before the models are fitted
@@ -104,7 +104,7 @@ def extract(cfg: DictConfig) -> artifacts.Artifact:
 def trained_features(cfg: DictConfig, train: artifacts.Artifact) -> artifacts.Artifact:
     """The features artifact the model was trained on; it must live under ``outputs_root``,
     where extract's ``features.reuse_models_from`` looks for it."""
-    outputs_root = cfg.get("outputs_root", "outputs")
+    outputs_root = cfg.outputs_root
     features = artifacts.upstream(outputs_root, train, "features")
     return artifacts.load(outputs_root, "features", features.key)
 
@@ -122,8 +122,8 @@ def extract_config(cfg: DictConfig, features: artifacts.Artifact) -> DictConfig:
     from hydra import compose, initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
 
-    overrides = [f"outputs_root={cfg.get('outputs_root', 'outputs')}", f"n_jobs={int(cfg.n_jobs)}",
-                 f"on_error={cfg.get('on_error', 'skip')}", "ingest.require_labels=false"]
+    overrides = [f"outputs_root={cfg.outputs_root}", f"n_jobs={int(cfg.n_jobs)}",
+                 f"on_error={cfg.on_error}", "ingest.require_labels=false"]
     if GlobalHydra.instance().is_initialized():
         ext = compose(config_name="extract", overrides=overrides)
     else:
@@ -135,7 +135,7 @@ def extract_config(cfg: DictConfig, features: artifacts.Artifact) -> DictConfig:
         if "ingest" in cfg:  # predict reads what ingest reads (ingest=<preset>, index_file, patterns)
             ext.ingest = copy.deepcopy(cfg.ingest)
             ext.ingest.require_labels = False
-        ext.force = bool(cfg.get("force", False))
+        ext.force = bool(cfg.force)
         if "seed" in features.config:
             ext.seed = int(features.config["seed"])
         if "features" in features.config:
@@ -143,7 +143,7 @@ def extract_config(cfg: DictConfig, features: artifacts.Artifact) -> DictConfig:
             # takes its default, which is what the older code did
             ext.features = OmegaConf.merge(ext.features, OmegaConf.create(features.config["features"]))
         if seg_key:
-            seg = artifacts.load(cfg.get("outputs_root", "outputs"), "segment", seg_key)
+            seg = artifacts.load(cfg.outputs_root, "segment", seg_key)
             if "segment" in seg.config:  # over today's defaults, as features
                 ext.segment = OmegaConf.merge(ext.segment, OmegaConf.create(seg.config["segment"]))
         ext.segment = OmegaConf.merge(ext.segment, rig_overrides(cfg))  # the new rig's own keys win
@@ -192,7 +192,7 @@ def fit_feature_models(cfg: DictConfig, ing: artifacts.Artifact) -> artifacts.Ar
     """
     rows, root = files.read_index(ing)
     seed = int(cfg.seed)
-    sample = featurise.fit_sample_rows(len(rows), cfg.features.get("fit_sample"), seed)
+    sample = featurise.fit_sample_rows(len(rows), cfg.features.fit_sample, seed)
     folder, synth_inputs = featurise.material_folder(cfg)
     params = FeatureParams.from_config(cfg.features)
     tasks, _ = segment.capture_tasks(cfg, segment.ingest_intrinsics(ing), [rows[i] for i in sample], root)

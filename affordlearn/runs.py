@@ -2,7 +2,7 @@
 
 - :func:`inventory` / :func:`format_inventory`: ``affordlearn list``, every artifact by stage
   with its key, dataset, time, status and what it consumed.
-- :func:`run_lock` / :func:`write_lock`: ``affordlearn lock`` (the last step of
+- :func:`run_lock`: ``affordlearn lock`` (the last step of
   ``make paper-tables``, into ``outputs/``; ``make lock`` writes the tracked
   ``paper-tables.lock.json``), one JSON file naming every artifact key behind a report.
 - :func:`rewrite_readme`: ``affordlearn readme-tables`` (``make readme-tables``), the tables and
@@ -107,12 +107,6 @@ def run_lock(outputs_root: str | Path, report: artifacts.Artifact) -> dict:
         "machine": report.manifest.get("machine", {}),
         "versions": report.manifest.get("versions", {}),
     }
-
-
-def write_lock(path: str | Path, lock: Mapping) -> Path:
-    path = Path(path)
-    artifacts.write_json_atomic(path, dict(lock))
-    return path
 
 
 def read_lock(path: str | Path) -> dict:
@@ -260,8 +254,7 @@ def _relative_images(body: str, root: Path, page: Path) -> str:
                   lambda m: "](" + Path(os.path.relpath(root / m.group(1), page.resolve().parent)).as_posix() + ")", body)
 
 
-def rewrite_readme(readme: str | Path, outputs_root: str | Path, lock: Mapping,
-                   figures: Mapping[str, str] | None = None) -> list[str]:
+def rewrite_readme(readme: str | Path, outputs_root: str | Path, lock: Mapping, figures: Mapping[str, str]) -> list[str]:
     """Replace every marked section of ``readme``, and of the results page beside it when there
     is one (:data:`RESULTS_PAGE`), by the locked run's; returns the names replaced.
 
@@ -281,8 +274,7 @@ def rewrite_readme(readme: str | Path, outputs_root: str | Path, lock: Mapping,
             raise AffordlearnError(f"{page}: unknown readme-tables section(s) {', '.join(unknown)} "
                                    f"(known: {', '.join(SECTIONS)})")
     wanted = tuple(dict.fromkeys(n for marked in names.values() for n in marked))
-    sections = generated_sections(outputs_root, lock, root,
-                                  figures or {"select": "rolling", "project": "drinking,stirring"}, wanted)
+    sections = generated_sections(outputs_root, lock, root, figures, wanted)
     unknown = [n for n in wanted if n not in sections]
     if unknown:
         raise AffordlearnError(f"{readme}: the run of report {lock['report']} has nothing for section(s) "
@@ -298,7 +290,7 @@ def rewrite_readme(readme: str | Path, outputs_root: str | Path, lock: Mapping,
 
 # ---- commands --------------------------------------------------------------------------------
 
-def _options(argv: list[str], allowed: Mapping[str, str], command: str) -> dict[str, str]:
+def _options(argv: list[str], allowed: Mapping[str, str]) -> dict[str, str]:
     """``key=value`` arguments (no Hydra: these commands read artifacts, they run no stage)."""
     options = dict(allowed)
     for arg in argv:
@@ -312,7 +304,7 @@ def _options(argv: list[str], allowed: Mapping[str, str], command: str) -> dict[
 
 def list_command(argv: list[str]) -> int:
     """``affordlearn list [outputs_root=outputs] [stage=<stage>]``."""
-    opts = _options(argv, {"outputs_root": "outputs", "stage": ""}, "list")
+    opts = _options(argv, {"outputs_root": "outputs", "stage": ""})
     rows = [r for r in inventory(opts["outputs_root"]) if not opts["stage"] or r["stage"] == opts["stage"]]
     print(format_inventory(rows))
     return 0
@@ -322,14 +314,15 @@ def lock_command(argv: list[str]) -> int:
     """``affordlearn lock [outputs_root=outputs] [report=<key>] [file=<outputs_root>/paper-tables.lock.json]``:
     a run's lock goes beside its artifacts; only ``file=paper-tables.lock.json`` (``make lock``)
     rewrites the tracked one, so running the pipeline leaves the checkout clean."""
-    opts = _options(argv, {"outputs_root": "outputs", "report": "", "file": ""}, "lock")
+    opts = _options(argv, {"outputs_root": "outputs", "report": "", "file": ""})
     root = opts["outputs_root"]
     opts["file"] = opts["file"] or str(Path(root) / DEFAULT_LOCK)
     report = artifacts.load(root, "report", opts["report"]) if opts["report"] else artifacts.find_latest(root, "report")
     if report is None:
         raise AffordlearnError(f"{Path(root) / 'report'}: no complete report artifact; run `affordlearn report` first")
     lock = run_lock(root, report)
-    path = write_lock(opts["file"], lock)
+    path = Path(opts["file"])
+    artifacts.write_json_atomic(path, lock)
     print(f"{path}: lock {lock['lock']} (report {report.key}, dataset {lock['dataset']}, "
           f"{sum(len(v) if isinstance(v, list) else 1 for v in lock['artifacts'].values())} artifacts)")
     print((report.path / "report.html").resolve(), flush=True)  # the last line of make paper-tables: the report
@@ -339,7 +332,7 @@ def lock_command(argv: list[str]) -> int:
 def readme_command(argv: list[str]) -> int:
     """``affordlearn readme-tables [lock=paper-tables.lock.json] [readme=README.md] [outputs_root=<lock's>]``."""
     opts = _options(argv, {"lock": DEFAULT_LOCK, "readme": "README.md", "outputs_root": "",
-                           "select_figure": "rolling", "project_figures": "drinking,stirring"}, "readme-tables")
+                           "select_figure": "rolling", "project_figures": "drinking,stirring"})
     lock = read_lock(opts["lock"])
     names = rewrite_readme(opts["readme"], opts["outputs_root"] or lock["outputs_root"], lock,
                            {"select": opts["select_figure"], "project": opts["project_figures"]})

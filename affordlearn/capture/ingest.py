@@ -41,7 +41,7 @@ def dataset_root(cfg: DictConfig) -> tuple[Path, dict[str, artifacts.Artifact]]:
 
 def find_captures(root: Path, icfg: DictConfig):
     """Captures and per-capture problems by the configured layout (patterns, index file or BOP)."""
-    layout = str(icfg.get("layout", "folder"))
+    layout = str(icfg.layout)
     if layout == "bop":
         names = OmegaConf.to_container(icfg.bop.object_names, resolve=True) if icfg.bop.object_names else {}
         return discover_bop(root, str(icfg.bop.split), names)
@@ -59,7 +59,7 @@ def dataset_intrinsics(root: Path, icfg: DictConfig, captures) -> Intrinsics:
     given = OmegaConf.to_container(icfg.intrinsics, resolve=True) if icfg.get("intrinsics") else {}
     override = {k: v for k, v in given.items() if v is not None}  # null: intrinsics.json's value
     path = root / "intrinsics.json"
-    if str(icfg.get("layout", "folder")) == "bop" and not path.is_file() and captures:
+    if str(icfg.layout) == "bop" and not path.is_file() and captures:
         first = captures[0]
         height, width = read_depth(root / first.depth).shape
         fx, fy, cx, cy, scale = first.camera
@@ -70,7 +70,7 @@ def dataset_intrinsics(root: Path, icfg: DictConfig, captures) -> Intrinsics:
 
 def read_object_labels(root: Path, icfg: DictConfig, captures) -> tuple[Labels | None, Path]:
     """The labels by ``ingest.labels`` before validation (file, category); parts come later."""
-    source = str(icfg.get("labels", "file"))
+    source = str(icfg.labels)
     labels_path = root / "labels.csv"
     if source == "category":
         if not icfg.get("category_table"):
@@ -95,7 +95,7 @@ def ingest(cfg: DictConfig) -> artifacts.Artifact:
         raise AffordlearnError(f"{root}: no captures found (patterns {icfg.rgb_pattern} / {icfg.depth_pattern})")
     intrinsics = dataset_intrinsics(root, icfg, captures)
     labels, labels_path = read_object_labels(root, icfg, captures)
-    by_parts = str(icfg.get("labels", "file")) == "parts"
+    by_parts = str(icfg.labels) == "parts"
 
     names = [f for c in captures for f in (c.rgb, c.depth, c.mask) if f] + ["intrinsics.json", "labels.csv"]
     names += sorted({str(Path(c.rgb).parent.parent / j) for c in captures if c.camera
@@ -160,7 +160,7 @@ def ingest(cfg: DictConfig) -> artifacts.Artifact:
         out.note("labels", {"file": f"object rows of {labels_path}",
                             "category": f"category table {labels_path}",
                             "parts": "parts present in the object's frames, mapped by ingest.part_affordance"}[
-                                str(icfg.get("labels", "file"))])
+                                str(icfg.labels)])
         log.info("indexed %d captures of %d objects from %s (%d skipped)",
                  len(rows), len(objects), root, len(out.skipped))
 

@@ -159,11 +159,11 @@ def describe_arrays(xyz, pixel, plane, rgb, mask, params: FeatureParams, seed: i
 
 def featurise(cfg: DictConfig) -> artifacts.Artifact:
     seg = artifacts.resolve_input(cfg, "segment")
-    ingest = artifacts.upstream(cfg.get("outputs_root", "outputs"), seg, "ingest")
+    ingest = artifacts.upstream(cfg.outputs_root, seg, "ingest")
     rows, root = files.read_index(ingest)
     row_index = {r["capture"]: i for i, r in enumerate(rows)}
-    batch = int(cfg.features.get("batch", 64))
-    sample = set(fit_sample_rows(len(rows), cfg.features.get("fit_sample"), int(cfg.seed)).tolist())
+    batch = int(cfg.features.batch)
+    sample = set(fit_sample_rows(len(rows), cfg.features.fit_sample, int(cfg.seed)).tolist())
     shard = seg.config.get("shard")
     affordances = files.read_affordances(ingest)
     segmented = files.read_segmented(seg)
@@ -173,16 +173,11 @@ def featurise(cfg: DictConfig) -> artifacts.Artifact:
 
     inputs: dict[str, artifacts.Artifact] = {"segment": seg}
     reuse_key = cfg.features.get("reuse_models_from")
-    fitted_key = (cfg.get("inputs") or {}).get("feature_models")
-    reused = None
-    if reuse_key:
-        reused = artifacts.load(cfg.get("outputs_root", "outputs"), "features", str(reuse_key))
-        inputs["models"] = reused
-        folder = None
-    elif fitted_key:  # a shard: the models fitted once, on the sample, before the shards ran
-        reused = artifacts.load(cfg.get("outputs_root", "outputs"), "feature_models", str(fitted_key))
-        inputs["models"] = reused
-        folder = None
+    fitted_key = cfg.inputs.feature_models
+    reused = folder = None
+    if reuse_key or fitted_key:  # fitted_key: a shard's models, fitted once on the sample before the shards ran
+        stage, key = ("features", reuse_key) if reuse_key else ("feature_models", fitted_key)
+        reused = inputs["models"] = artifacts.load(cfg.outputs_root, stage, str(key))
     else:
         folder, synth_inputs = material_folder(cfg)
         inputs.update(synth_inputs)

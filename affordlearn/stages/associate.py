@@ -60,7 +60,7 @@ def divergence_markdown(frame: pd.DataFrame) -> str:
 
 def run(cfg) -> artifacts.Artifact:
     train = artifacts.resolve_input(cfg, "train")
-    features = artifacts.upstream(cfg.get("outputs_root", "outputs"), train, "features")
+    features = artifacts.upstream(cfg.outputs_root, train, "features")
     settings = cfg.associate  # estimator and divergence: checked in preflight (config_check.RULES)
 
     def build(out: artifacts.Staging) -> None:

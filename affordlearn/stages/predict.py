@@ -85,11 +85,7 @@ def write_pictures(out: artifacts.Staging, outputs_root, new: artifacts.Artifact
 def run(cfg: DictConfig) -> artifacts.Artifact:
     if not cfg.get("captures"):
         raise AffordlearnError("predict needs captures=<folder of new captures>")
-    method = str(cfg.method)
-    try:
-        mt.check_methods([method], "method")
-    except ValueError as err:
-        raise AffordlearnError(str(err)) from None
+    method = str(cfg.method)  # one of the registry's ids (config_check.RULES)
     train = resolve_model(cfg)
     batch, new = load_batch(cfg, train)
     evaluate = baselines_source(cfg, train) if method in mt.BASELINES else None
@@ -130,7 +126,7 @@ def run(cfg: DictConfig) -> artifacts.Artifact:
         object_of = dict(zip(batch.new_captures, batch.new_objects))
         per_object_scores(long.assign(object=long["capture"].map(object_of)), {method: threshold}).to_csv(
             out.dir / "per_object.csv", index=False, float_format="%.6g")
-        write_pictures(out, cfg.get("outputs_root", "outputs"), new, batch.new_captures, scores, threshold)
+        write_pictures(out, cfg.outputs_root, new, batch.new_captures, scores, threshold)
         out.count(captures=int(n), affordances=len(scores))
         out.note("method", f"{mt.METHODS[method].name} ({method}): mean over its split models of each capture's "
                  f"score; predicted when >= {threshold:g}")

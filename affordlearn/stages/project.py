@@ -59,11 +59,8 @@ class _Codes:
     def get(self, capture: str) -> dict[str, np.ndarray] | str:
         """The arrays of one capture, or the reason they cannot be used."""
         if capture not in self._cache:
-            self._cache[capture] = self._load(capture)
+            self._cache[capture] = read_codes(self.features, capture, self.point_groups)
         return self._cache[capture]
-
-    def _load(self, capture: str) -> dict[str, np.ndarray] | str:
-        return read_codes(self.features, capture, self.point_groups)
 
     def n_points(self, capture: str) -> int:
         arrays = self.get(capture)
@@ -218,14 +215,14 @@ def lift_cells(frame: pd.DataFrame, confidence: float) -> tuple[list[str], list[
 
 
 def run(cfg) -> artifacts.Artifact:
-    outputs_root = cfg.get("outputs_root", "outputs")
-    predict = artifacts.resolve_input(cfg, "predict") if (cfg.get("inputs") or {}).get("predict") else None
+    outputs_root = cfg.outputs_root
+    predict = artifacts.resolve_input(cfg, "predict") if cfg.inputs.predict else None
     if predict is None:
         train = artifacts.resolve_input(cfg, "train")
         features = artifacts.upstream(outputs_root, train, "features")
     else:
         train, features = (predicted_from(outputs_root, predict, name) for name in ("train", "features"))
-        if (cfg.get("inputs") or {}).get("train") and str(cfg.inputs.train) != train.key:
+        if cfg.inputs.train and str(cfg.inputs.train) != train.key:
             raise AffordlearnError(f"inputs.train={cfg.inputs.train}: predict artifact {predict.key} was made "
                                    f"with train artifact {train.key} (mixed inputs); pass one of them")
     segment = artifacts.upstream(outputs_root, features, "segment")

@@ -234,9 +234,9 @@ def _checklist(inputs: dict, seeds: artifacts.Artifact | None, trained_on: str) 
 def transfers_of(cfg, train: artifacts.Artifact) -> list[artifacts.Artifact]:
     """Every transfer of ``train``: ``inputs.transfer``, else per real dataset the one
     :func:`affordlearn.artifacts.choose` takes (several settings on one dataset: the default ones)."""
-    if (cfg.get("inputs") or {}).get("transfer"):
+    if cfg.inputs.transfer:
         return [artifacts.resolve_input(cfg, "transfer", built_from=train)]
-    outputs_root = cfg.get("outputs_root", "outputs")
+    outputs_root = cfg.outputs_root
     by_dataset: dict[str, list[artifacts.Artifact]] = {}
     for art in artifacts.made_from(outputs_root, "transfer", train):
         by_dataset.setdefault(artifacts.real_dataset(art), []).append(art)
@@ -366,7 +366,7 @@ def _provenance(outputs_root, inputs: dict[str, artifacts.Artifact],
 
 
 def run(cfg) -> artifacts.Artifact:
-    outputs_root = cfg.get("outputs_root", "outputs")
+    outputs_root = cfg.outputs_root
     # One pinned run: the evaluate artifact (given or latest) names the train artifact, and every
     # other input must come from that same train (given keys of another run are refused).
     evaluate = artifacts.resolve_input(cfg, "evaluate")

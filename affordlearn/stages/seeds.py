@@ -63,7 +63,7 @@ def transfer_for(root: Path, evaluate: artifacts.Artifact, real: str) -> artifac
 
 
 def run(cfg) -> artifacts.Artifact:
-    outputs_root = cfg.get("outputs_root", "outputs")
+    outputs_root = cfg.outputs_root
     seeds = [int(cfg.seed)] + [int(s) for s in cfg.seeds.extra]
     if len(set(seeds)) != len(seeds) or len(seeds) < 2:
         raise AffordlearnError(f"seeds.extra={list(cfg.seeds.extra)}: give at least one seed other than seed={int(cfg.seed)}, "

@@ -22,7 +22,7 @@ FLOAT_FORMAT = "%.10g"
 
 def run(cfg) -> artifacts.Artifact:
     train = artifacts.resolve_input(cfg, "train")
-    features = artifacts.upstream(cfg.get("outputs_root", "outputs"), train, "features")
+    features = artifacts.upstream(cfg.outputs_root, train, "features")
 
     def build(out: artifacts.Staging) -> None:
         columns = read_columns(features)

@@ -75,7 +75,7 @@ def test_only_the_table_is_a_one_line_reason():
 
 
 @pytest.mark.parametrize("key, value, message", [
-    ("fx", float("nan"), "'fx' is nan"), ("depth_scale", 0, "must be positive"), ("cy", "abc", "not a number"),
+    ("fx", float("nan"), "fx is not finite"), ("depth_scale", 0, "must be positive"), ("cy", "abc", "not a number"),
 ])
 def test_bad_intrinsics_name_the_file_and_value(key, value, message):
     k = intrinsics_dict()

@@ -129,8 +129,6 @@ def test_predict_bad_input(trained, tmp_path):
         predict.run(fakes.compose("predict", outputs, ["model=nope", f"captures={tmp_path}"]))
     with pytest.raises(AffordlearnError, match="not a complete train artifact"):
         predict.run(fakes.compose("predict", outputs, [f"model={tmp_path}", f"captures={tmp_path}"]))
-    with pytest.raises(AffordlearnError, match="method: unknown method lda; choose from lmca, knn"):
-        predict.run(fakes.compose("predict", outputs, [f"model={art.key}", f"captures={tmp_path}", "method=lda"]))
 
 
 def test_predict_lmca_shared_needs_a_batch(trained, tmp_path, monkeypatch):
