@@ -262,8 +262,6 @@ def _carry_skips(out: artifacts.Staging, parts: list[artifacts.Artifact]) -> Non
 def merge_shards(cfg: DictConfig, ing: artifacts.Artifact, models: artifacts.Artifact,
                  parts: list[tuple[artifacts.Artifact, artifacts.Artifact]]) -> artifacts.Artifact:
     """One segment and one features artifact from the shards' (files identical to an unsharded run)."""
-    import cv2
-
     merged = {"shards": len(parts), "batch": int(cfg.features.batch)}
     segs = [s for s, _ in parts]
     feats = [f for _, f in parts]
@@ -277,8 +275,8 @@ def merge_shards(cfg: DictConfig, ing: artifacts.Artifact, models: artifacts.Art
                 _copy_tree(art.path / sub, out.dir / sub)
             header, rows = _csv_rows(art.file("segments.csv"))
             table += rows
-            sheet = cv2.cvtColor(cv2.imread(str(art.file("contact_sheet.png")), cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
-            thumbs += _thumbnails(sheet, int(art.manifest["counts"].get("thumbnails", 0)), columns)
+            thumbs += _thumbnails(read_rgb(art.file("contact_sheet.png")), int(art.manifest["counts"].get("thumbnails", 0)),
+                                  columns)
             sources.update(art.manifest.get("notes", {}).get("mask_source", {}))
         _write_csv(out.dir / "segments.csv", header, table)
         write_png(out.dir / "contact_sheet.png", tile_grid(thumbs, columns))

@@ -5,8 +5,6 @@ One place for both, so a table, a figure and the report always print a name the 
 
 from __future__ import annotations
 
-__all__ = ["display_name", "latex_escape"]
-
 _UPPER = {"fpfh": "FPFH", "hog": "HoG", "cnn": "CNN", "rgb": "RGB", "kl": "KL"}
 
 

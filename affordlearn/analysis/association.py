@@ -14,19 +14,6 @@ from functools import cached_property
 import numpy as np
 from scipy.linalg import cho_factor, cho_solve, LinAlgError
 
-__all__ = [
-    "Gaussian",
-    "SHRINKAGE_ESTIMATORS",
-    "PAPER_TABLE2",
-    "shrunk_gaussian",
-    "gaussian_kl",
-    "kl_matrix",
-    "DIVERGENCES",
-    "divergence_matrix",
-    "PAPER_CLAIMED_NEIGHBOURS",
-    "nearest_affordances",
-]
-
 #: divergence name -> what it is (Table 2 ranks neighbours by it; copied into the manifest).
 DIVERGENCES = {
     "kl": "KL(P_a || P_b), as in the paper: asymmetric; a broad P_b (few positives, high variance) is near many a",

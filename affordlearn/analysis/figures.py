@@ -14,17 +14,6 @@ from matplotlib.figure import Figure
 
 from affordlearn.text import display_name
 
-__all__ = [
-    "BLUE_RED",
-    "selection_barplot",
-    "selection_overview",
-    "kl_heatmap",
-    "importance_panel",
-    "lift_plot",
-    "transfer_auc_bars",
-    "domain_shift_bars",
-]
-
 #: The feature-projection colour map: blue (0) to red (1), linear in RGB like the renderer.
 BLUE_RED = LinearSegmentedColormap.from_list("blue_red", [(0.0, 0.0, 1.0), (1.0, 0.0, 0.0)])
 

@@ -10,8 +10,6 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-__all__ = ["per_object_scores"]
-
 KEYS = ["object", "affordance", "method"]
 
 

@@ -20,8 +20,6 @@ import numpy as np
 from affordlearn.sheets import tile_grid
 from affordlearn.text import display_name
 
-__all__ = ["capture_picture", "batch_contact_sheet"]
-
 FONT = cv2.FONT_HERSHEY_SIMPLEX
 OUTLINE = (255, 255, 0)          # yellow: stands out on cloth, tables and most objects
 PREDICTED = (20, 20, 20)

@@ -13,9 +13,7 @@ from typing import Mapping
 
 import numpy as np
 
-from affordlearn.analysis.selection import FeatureGroup
-
-__all__ = ["point_group_weights", "point_importance", "normalise_by_max", "part_lift", "bootstrap_mean_interval"]
+from affordlearn.features.groups import FeatureGroup
 
 
 def point_group_weights(weights: np.ndarray, groups: list[FeatureGroup]) -> dict[str, np.ndarray]:

@@ -11,16 +11,6 @@ from typing import Mapping
 
 import numpy as np
 
-__all__ = [
-    "blue_red",
-    "project_to_image",
-    "auto_splat_radius",
-    "splat",
-    "dim_image",
-    "crop_box",
-    "render_importance",
-]
-
 
 def blue_red(values: np.ndarray) -> np.ndarray:
     """Colours for values in [0, 1]: pure blue at 0, pure red at 1, linear in between (uint8 RGB)."""

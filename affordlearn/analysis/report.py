@@ -11,19 +11,6 @@ import html
 import re
 from dataclasses import dataclass, field
 
-__all__ = [
-    "Block",
-    "heading",
-    "paragraph",
-    "table",
-    "image",
-    "code",
-    "markdown_table_to_html",
-    "inline_markdown_to_html",
-    "render_markdown",
-    "render_html",
-]
-
 
 @dataclass(frozen=True)
 class Block:

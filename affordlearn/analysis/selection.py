@@ -9,18 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from affordlearn.features.groups import FeatureGroup, validate_groups
-
-__all__ = [
-    "FeatureGroup",
-    "column_magnitudes",
-    "mean_normalised_weights",
-    "per_split_normalised_weights",
-    "group_sums",
-    "group_kl_to_uniform",
-    "kl_to_uniform",
-    "validate_groups",
-]
+from affordlearn.features.groups import FeatureGroup
 
 
 def column_magnitudes(transforms: np.ndarray) -> np.ndarray:

@@ -7,8 +7,6 @@ import pandas as pd
 from affordlearn.analysis.association import PAPER_TABLE2
 from affordlearn.text import display_name, latex_escape
 
-__all__ = ["table2_frame", "table2_markdown", "table2_latex", "comparison_markdown", "shared_by_chance"]
-
 
 def table2_frame(names: list[str], nearest: list[list[tuple[str, float]]]) -> pd.DataFrame:
     """One row per affordance: its k nearest (name, KL), the paper's three, and how many agree."""

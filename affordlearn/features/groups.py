@@ -4,8 +4,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["FeatureGroup", "validate_groups"]
-
 
 @dataclass(frozen=True)
 class FeatureGroup:

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from affordlearn.analysis.projection import normalise_by_max, point_group_weights, point_importance
-from affordlearn.analysis.selection import FeatureGroup
+from affordlearn.features.groups import FeatureGroup
 
 GROUPS = [
     FeatureGroup("volume", 0, 1),

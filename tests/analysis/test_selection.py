@@ -4,15 +4,14 @@ import numpy as np
 import pytest
 
 from affordlearn.analysis.selection import (
-    FeatureGroup,
     column_magnitudes,
     group_kl_to_uniform,
     group_sums,
     kl_to_uniform,
     mean_normalised_weights,
     per_split_normalised_weights,
-    validate_groups,
 )
+from affordlearn.features.groups import FeatureGroup, validate_groups
 
 GROUPS = [FeatureGroup("a", 0, 1), FeatureGroup("b", 1, 4), FeatureGroup("c", 4, 8, point_based=True)]
 
