@@ -114,17 +114,12 @@ def _module_file(package_root: Path, module: str) -> Path | None:
     return None
 
 
-def _imported_modules(path: Path, module: str, package: str) -> set[str]:
-    """affordlearn modules ``path`` imports anywhere (top level or inside functions)."""
-    here = module if path.name == "__init__.py" else module.rpartition(".")[0]
-    return set(_imports_in_source(path.read_text(), str(path), here, package))
-
-
 @functools.lru_cache(maxsize=None)
 def _imports_in_source(source: str, filename: str, here: str, package: str) -> frozenset[str]:
-    """The parse behind :func:`_imported_modules`, once per source text: every stage's key walks
-    most of the package, and parsing it again for each stage and artifact cost seconds. Keyed by
-    the text itself, so an edited file is parsed anew."""
+    """The ``package`` modules a source imports anywhere (top level or inside functions; ``here``: the
+    package relative imports start from), parsed once per source text: every stage's key walks most
+    of the package, and parsing it again for each stage and artifact cost seconds. Keyed by the text
+    itself, so an edited file is parsed anew."""
     tree = ast.parse(source, filename=filename)
     found: set[str] = set()
     for node in ast.walk(tree):
@@ -161,7 +156,8 @@ def module_closure(module: str, package_root: Path = PACKAGE_ROOT) -> list[Path]
         seen[name] = path
         parts = name.split(".")
         todo.extend(".".join(parts[:i]) for i in range(1, len(parts)))
-        todo.extend(_imported_modules(path, name, package))
+        here = name if path.name == "__init__.py" else name.rpartition(".")[0]
+        todo.extend(_imports_in_source(path.read_text(), str(path), here, package))
     return sorted(set(seen.values()))
 
 
@@ -347,14 +343,13 @@ def complete_artifacts(outputs_root: str | Path, stage: str, purpose: bool = Fal
     return sorted(found, key=last_used, reverse=True)
 
 
-def find_latest(outputs_root: str | Path, stage: str, built_from: Artifact | None = None) -> Artifact | None:
+def find_latest(outputs_root: str | Path, stage: str) -> Artifact | None:
     """The complete artifact of ``stage`` that a command most recently built or reused, or None.
 
     Artifacts written for a purpose (``purpose=predict``: the extract of new captures) are not
     candidates: after a prediction, ``affordlearn train`` still trains on the labelled features.
-    With ``built_from``, only artifacts made (transitively) from that artifact are candidates.
     """
-    found = made_from(outputs_root, stage, built_from) if built_from is not None else complete_artifacts(outputs_root, stage)
+    found = complete_artifacts(outputs_root, stage)
     return found[0] if found else None
 
 
