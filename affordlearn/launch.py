@@ -16,6 +16,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from hydra.experimental.callback import Callback
 from omegaconf import DictConfig
 
 JOB_RECORD = "job.json"
@@ -53,17 +54,12 @@ def summary_line(record: dict, common: frozenset = frozenset()) -> str:
     return f"{head}: {body}; log {record.get('log') or 'n/a'}"
 
 
-class JobReport:
-    """Hydra callback: log locations at the start of a sweep, one summary line per job at its end."""
+class JobReport(Callback):
+    """Hydra callback: log locations at the start of a sweep, one summary line per job at its end
+    (a plain run: Callback's no-ops)."""
 
     def __init__(self) -> None:
         self._started = time.time()
-
-    def on_run_start(self, config: DictConfig, **kwargs: Any) -> None:
-        pass
-
-    def on_run_end(self, config: DictConfig, **kwargs: Any) -> None:
-        pass
 
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
         self._sweep_started = time.time()
