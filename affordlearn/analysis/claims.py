@@ -52,9 +52,7 @@ def best_average(table1: pd.DataFrame, alpha: float, seeds: pd.DataFrame | None 
         diff, p = float(average[f"{method}_lmca_minus_f1"]), float(average[f"{method}_vs_lmca_p"])
         parts.append(f"{diff:+.3f} vs {name} (Wilcoxon p = {p:.3g})")
         significant = np.isfinite(p) and p < alpha
-        if diff < 0 and significant:
-            verdict = DOES_NOT_HOLD
-        elif diff <= 0 and verdict != DOES_NOT_HOLD:
+        if diff <= 0:  # below a baseline, significantly or not
             verdict = DOES_NOT_HOLD
         elif not significant and verdict == HOLDS:
             verdict = NOT_SUPPORTED
