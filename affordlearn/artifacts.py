@@ -403,18 +403,9 @@ def default_settings(art: Artifact, given: Mapping | None = None) -> bool:
 @functools.lru_cache(maxsize=None)
 def stage_defaults(stage: str) -> dict:
     """conf/<stage>.yaml composed without overrides, as plain values ({} for a stage without one)."""
-    from hydra import compose, initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
+    from affordlearn.stages._common import CONF_DIR, compose_config  # which also registers the lmca group
 
-    from affordlearn.stages._common import CONF_DIR  # which also registers the lmca group
-
-    conf = Path(CONF_DIR)
-    if not (conf / f"{stage}.yaml").is_file():
-        return {}
-    if GlobalHydra.instance().is_initialized():
-        return _plain(compose(config_name=stage))
-    with initialize_config_dir(config_dir=str(conf), version_base="1.3"):
-        return _plain(compose(config_name=stage))
+    return _plain(compose_config(stage)) if (Path(CONF_DIR) / f"{stage}.yaml").is_file() else {}
 
 
 def _describe(outputs_root: str | Path, art: Artifact, given: Mapping | None) -> str:

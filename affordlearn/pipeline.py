@@ -47,7 +47,7 @@ from affordlearn.features.vector import FeatureParams
 from affordlearn.parallel import parallel_map
 from affordlearn.sheets import tile_grid
 from affordlearn.stages import segment
-from affordlearn.stages._common import CONF_DIR, shard_of
+from affordlearn.stages._common import compose_config, shard_of
 
 log = logging.getLogger("affordlearn.extract")
 
@@ -119,16 +119,8 @@ def extract_config(cfg: DictConfig, features: artifacts.Artifact) -> DictConfig:
     """The extract config that featurises new captures (predict's and transfer's ``captures``) exactly as
     the captures of ``features`` were: the same segment and features config, and the same codebooks and
     material model through ``features.reuse_models_from``."""
-    from hydra import compose, initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
-
-    overrides = [f"outputs_root={cfg.outputs_root}", f"n_jobs={int(cfg.n_jobs)}",
-                 f"on_error={cfg.on_error}", "ingest.require_labels=false"]
-    if GlobalHydra.instance().is_initialized():
-        ext = compose(config_name="extract", overrides=overrides)
-    else:
-        with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
-            ext = compose(config_name="extract", overrides=overrides)
+    ext = compose_config("extract", [f"outputs_root={cfg.outputs_root}", f"n_jobs={int(cfg.n_jobs)}",
+                                     f"on_error={cfg.on_error}", "ingest.require_labels=false"])
     seg_key = features.manifest.get("inputs", {}).get("segment", {}).get("key")
     with open_dict(ext):
         ext.captures = str(Path(str(cfg.captures)).expanduser().resolve())

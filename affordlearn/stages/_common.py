@@ -6,7 +6,7 @@ import logging
 import re
 import sys
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 import hydra
 from hydra.core.config_store import ConfigStore
@@ -56,6 +56,17 @@ def hydra_stage(name: str, run: Callable[[DictConfig], object]) -> Callable[[], 
 
     main.__name__ = f"{name}_main"
     return main
+
+
+def compose_config(name: str, overrides: Sequence[str] = ()) -> DictConfig:
+    """conf/<name>.yaml composed with ``overrides``, inside the running stage's Hydra when there is one."""
+    from hydra import compose, initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    if GlobalHydra.instance().is_initialized():
+        return compose(config_name=name, overrides=list(overrides))
+    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
+        return compose(config_name=name, overrides=list(overrides))
 
 
 def settings_help(stage: str, overrides: list[str]) -> str:
