@@ -15,15 +15,20 @@ from affordlearn.evaluation.paper import METHODS, PAPER_AVERAGE, PAPER_AVERAGE_K
 BASELINES = [m for m in METHODS if m != "lmca"]
 
 
+def _average_row(artifact: artifacts.Artifact, table: str) -> pd.Series:
+    """The one ``average`` row of a table of ``artifact`` (Table 1, the transfer table)."""
+    frame = files.read_table(artifact, table)
+    average = frame[frame["affordance"] == "average"]
+    if len(average) != 1:
+        raise AffordlearnError(f"{artifact.path / table}: no single 'average' row")
+    return average.iloc[0]
+
+
 def transfer_columns(transfer: artifacts.Artifact) -> dict:
     """Every method's mean F1 and ROC AUC over the real captures' affordances (``transfer.csv``'s average row)."""
     from affordlearn.evaluation.transfer import TRANSFER_METHODS
 
-    table = files.read_table(transfer, "transfer.csv")
-    average = table[table["affordance"] == "average"]
-    if len(average) != 1:
-        raise AffordlearnError(f"{transfer.path / 'transfer.csv'}: no single 'average' row")
-    average = average.iloc[0]
+    average = _average_row(transfer, "transfer.csv")
     row: dict[str, object] = {"transfer_key": transfer.key}
     for method in TRANSFER_METHODS:
         for metric in ("f1", "auc"):
@@ -34,11 +39,7 @@ def transfer_columns(transfer: artifacts.Artifact) -> dict:
 
 def seed_row(seed: int, evaluate: artifacts.Artifact) -> dict:
     """The averages of one seed's Table 1 (and ablation, when evaluate ran it)."""
-    table = files.read_table(evaluate, "table1.csv")
-    average = table[table["affordance"] == "average"]
-    if len(average) != 1:
-        raise AffordlearnError(f"{evaluate.path / 'table1.csv'}: no single 'average' row")
-    average = average.iloc[0]
+    average = _average_row(evaluate, "table1.csv")
     row: dict[str, object] = {"seed": int(seed), "evaluate_key": evaluate.key}
     for method in METHODS:
         row[f"{method}_f1"] = float(average[f"{method}_f1"])
