@@ -27,7 +27,6 @@ from affordlearn.features.fpfh import fpfh_on_grid
 from affordlearn.features.groups import FeatureGroup
 from affordlearn.features.hog import hog_cell_descriptors
 from affordlearn.features.image import PIXEL_GROUPS, color_stats, pixel_histogram_groups
-from affordlearn.features.material import MATERIAL_GROUP_CLASSES
 from affordlearn.geometry.primitives import primitive_scores
 from affordlearn.geometry.shape import convex_hull_volume, principal_elongation, table_aligned_box
 from affordlearn.geometry.voxel import estimate_normals, voxel_downsample
