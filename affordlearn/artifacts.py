@@ -76,13 +76,10 @@ class Artifact:
 
 def _plain(obj: Any) -> Any:
     """Turn OmegaConf nodes (and tuples, paths) into plain JSON-able Python objects."""
-    try:
-        from omegaconf import DictConfig, ListConfig, OmegaConf
+    from omegaconf import DictConfig, ListConfig, OmegaConf
 
-        if isinstance(obj, (DictConfig, ListConfig)):
-            return OmegaConf.to_container(obj, resolve=True)
-    except ImportError:  # pragma: no cover
-        pass
+    if isinstance(obj, (DictConfig, ListConfig)):
+        return OmegaConf.to_container(obj, resolve=True)
     if isinstance(obj, Mapping):
         return {str(k): _plain(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
@@ -117,17 +114,12 @@ def _module_file(package_root: Path, module: str) -> Path | None:
     return None
 
 
-def _imported_modules(path: Path, module: str, package: str) -> set[str]:
-    """affordlearn modules ``path`` imports anywhere (top level or inside functions)."""
-    here = module if path.name == "__init__.py" else module.rpartition(".")[0]
-    return set(_imports_in_source(path.read_text(), str(path), here, package))
-
-
 @functools.lru_cache(maxsize=None)
 def _imports_in_source(source: str, filename: str, here: str, package: str) -> frozenset[str]:
-    """The parse behind :func:`_imported_modules`, once per source text: every stage's key walks
-    most of the package, and parsing it again for each stage and artifact cost seconds. Keyed by
-    the text itself, so an edited file is parsed anew."""
+    """The ``package`` modules a source imports anywhere (top level or inside functions; ``here``: the
+    package relative imports start from), parsed once per source text: every stage's key walks most
+    of the package, and parsing it again for each stage and artifact cost seconds. Keyed by the text
+    itself, so an edited file is parsed anew."""
     tree = ast.parse(source, filename=filename)
     found: set[str] = set()
     for node in ast.walk(tree):
@@ -164,7 +156,8 @@ def module_closure(module: str, package_root: Path = PACKAGE_ROOT) -> list[Path]
         seen[name] = path
         parts = name.split(".")
         todo.extend(".".join(parts[:i]) for i in range(1, len(parts)))
-        todo.extend(_imported_modules(path, name, package))
+        here = name if path.name == "__init__.py" else name.rpartition(".")[0]
+        todo.extend(_imports_in_source(path.read_text(), str(path), here, package))
     return sorted(set(seen.values()))
 
 
@@ -350,14 +343,13 @@ def complete_artifacts(outputs_root: str | Path, stage: str, purpose: bool = Fal
     return sorted(found, key=last_used, reverse=True)
 
 
-def find_latest(outputs_root: str | Path, stage: str, built_from: Artifact | None = None) -> Artifact | None:
+def find_latest(outputs_root: str | Path, stage: str) -> Artifact | None:
     """The complete artifact of ``stage`` that a command most recently built or reused, or None.
 
     Artifacts written for a purpose (``purpose=predict``: the extract of new captures) are not
     candidates: after a prediction, ``affordlearn train`` still trains on the labelled features.
-    With ``built_from``, only artifacts made (transitively) from that artifact are candidates.
     """
-    found = made_from(outputs_root, stage, built_from) if built_from is not None else complete_artifacts(outputs_root, stage)
+    found = complete_artifacts(outputs_root, stage)
     return found[0] if found else None
 
 
@@ -411,18 +403,9 @@ def default_settings(art: Artifact, given: Mapping | None = None) -> bool:
 @functools.lru_cache(maxsize=None)
 def stage_defaults(stage: str) -> dict:
     """conf/<stage>.yaml composed without overrides, as plain values ({} for a stage without one)."""
-    from hydra import compose, initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
+    from affordlearn.stages._common import CONF_DIR, compose_config  # which also registers the lmca group
 
-    from affordlearn.stages._common import CONF_DIR  # which also registers the lmca group
-
-    conf = Path(CONF_DIR)
-    if not (conf / f"{stage}.yaml").is_file():
-        return {}
-    if GlobalHydra.instance().is_initialized():
-        return _plain(compose(config_name=stage))
-    with initialize_config_dir(config_dir=str(conf), version_base="1.3"):
-        return _plain(compose(config_name=stage))
+    return _plain(compose_config(stage)) if (Path(CONF_DIR) / f"{stage}.yaml").is_file() else {}
 
 
 def _describe(outputs_root: str | Path, art: Artifact, given: Mapping | None) -> str:
@@ -567,11 +550,9 @@ def _library_versions() -> dict[str, str]:
 
 def _write_hydra_record(folder: Path, cfg: Mapping) -> None:
     """Hydra's own ``.hydra/`` record belongs inside the artifact it produced (SPEC section 2)."""
-    try:
-        from hydra.core.hydra_config import HydraConfig
-        from omegaconf import OmegaConf
-    except ImportError:  # pragma: no cover
-        return
+    from hydra.core.hydra_config import HydraConfig
+    from omegaconf import OmegaConf
+
     hydra_dir = folder / ".hydra"
     hydra_dir.mkdir(exist_ok=True)
     try:
@@ -584,7 +565,7 @@ def _write_hydra_record(folder: Path, cfg: Mapping) -> None:
         (hydra_dir / "hydra.yaml").write_text(OmegaConf.to_yaml(hc))
 
 
-def _clean_stale_staging(stage_root: Path, max_age_s: float = 0.0) -> None:
+def _clean_stale_staging(stage_root: Path) -> None:
     """Remove staging folders of dead runs (their pid no longer exists)."""
     for folder in stage_root.glob(f"{STAGING_PREFIX}*"):
         try:

@@ -1,7 +1,8 @@
 """The extract pipeline: ingest -> segment -> features on one folder of captures, with one config.
 
 ``affordlearn extract`` (stages/extract.py) is :func:`extract`; predict and transfer call it on new
-captures. This is the one library module that runs stages (ingest's, segment's and features' ``run``).
+captures. It runs ingest (capture/ingest.py), segment (stages/segment.py's ``run``) and features
+(features/featurise.py).
 
 Each sub-stage hashes only its own config section into its key, so the artifacts are the same
 ones `affordlearn ingest`, `affordlearn segment` and `affordlearn features` would make (and
@@ -40,11 +41,13 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 from affordlearn import artifacts, files
 from affordlearn.capture.io import read_rgb, write_png
 from affordlearn.errors import AffordlearnError
+from affordlearn.capture.ingest import ingest
+from affordlearn.features import featurise
 from affordlearn.features.vector import FeatureParams
 from affordlearn.parallel import parallel_map
 from affordlearn.sheets import tile_grid
-from affordlearn.stages import features, ingest, segment
-from affordlearn.stages._common import CONF_DIR, shard_of
+from affordlearn.stages import segment
+from affordlearn.stages._common import compose_config, shard_of
 
 log = logging.getLogger("affordlearn.extract")
 
@@ -73,22 +76,20 @@ def _pinned(cfg: DictConfig, **keys: str) -> DictConfig:
 def extract(cfg: DictConfig) -> artifacts.Artifact:
     """The features artifact of ``cfg.captures`` (sharded with ``shards``/``shard``, above)."""
     cfg = copy.deepcopy(cfg)
-    shards = int(cfg.get("shards", 1))
-    if shards < 1:
-        raise AffordlearnError(f"shards={shards}: must be at least 1")
+    shards = int(cfg.shards)  # config_check.RULES: an integer >= 1
     if shards == 1 and cfg.get("shard") is None:
         art = None
-        for name, stage in (("ingest", ingest), ("segment", segment), ("features", features)):
+        for name, run in (("ingest", ingest), ("segment", segment.run), ("features", featurise.featurise)):
             started = time.perf_counter()
-            art = stage.run(cfg)
+            art = run(cfg)
             log.info("extract: %s -> %s (%.1f s)", name, art.path, time.perf_counter() - started)
             with open_dict(cfg):
                 cfg.inputs[name] = art.key  # the next stage reads exactly this artifact
         return art
 
-    outputs_root = cfg.get("outputs_root", "outputs")
+    outputs_root = cfg.outputs_root
     with outputs_lock(outputs_root):
-        ing = ingest.run(cfg)
+        ing = ingest(cfg)
         # the shard's rows (enough batches for every shard) are checked before the models are fitted
         first = OmegaConf.merge(cfg, {"shard": 0}) if cfg.get("shard") is None else cfg
         shard_of(first, len(files.read_index(ing)[0]))
@@ -103,7 +104,7 @@ def extract(cfg: DictConfig) -> artifacts.Artifact:
 def trained_features(cfg: DictConfig, train: artifacts.Artifact) -> artifacts.Artifact:
     """The features artifact the model was trained on; it must live under ``outputs_root``,
     where extract's ``features.reuse_models_from`` looks for it."""
-    outputs_root = cfg.get("outputs_root", "outputs")
+    outputs_root = cfg.outputs_root
     features = artifacts.upstream(outputs_root, train, "features")
     return artifacts.load(outputs_root, "features", features.key)
 
@@ -118,23 +119,15 @@ def extract_config(cfg: DictConfig, features: artifacts.Artifact) -> DictConfig:
     """The extract config that featurises new captures (predict's and transfer's ``captures``) exactly as
     the captures of ``features`` were: the same segment and features config, and the same codebooks and
     material model through ``features.reuse_models_from``."""
-    from hydra import compose, initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
-
-    overrides = [f"outputs_root={cfg.get('outputs_root', 'outputs')}", f"n_jobs={int(cfg.n_jobs)}",
-                 f"on_error={cfg.get('on_error', 'skip')}", "ingest.require_labels=false"]
-    if GlobalHydra.instance().is_initialized():
-        ext = compose(config_name="extract", overrides=overrides)
-    else:
-        with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
-            ext = compose(config_name="extract", overrides=overrides)
+    ext = compose_config("extract", [f"outputs_root={cfg.outputs_root}", f"n_jobs={int(cfg.n_jobs)}",
+                                     f"on_error={cfg.on_error}", "ingest.require_labels=false"])
     seg_key = features.manifest.get("inputs", {}).get("segment", {}).get("key")
     with open_dict(ext):
         ext.captures = str(Path(str(cfg.captures)).expanduser().resolve())
         if "ingest" in cfg:  # predict reads what ingest reads (ingest=<preset>, index_file, patterns)
             ext.ingest = copy.deepcopy(cfg.ingest)
             ext.ingest.require_labels = False
-        ext.force = bool(cfg.get("force", False))
+        ext.force = bool(cfg.force)
         if "seed" in features.config:
             ext.seed = int(features.config["seed"])
         if "features" in features.config:
@@ -142,7 +135,7 @@ def extract_config(cfg: DictConfig, features: artifacts.Artifact) -> DictConfig:
             # takes its default, which is what the older code did
             ext.features = OmegaConf.merge(ext.features, OmegaConf.create(features.config["features"]))
         if seg_key:
-            seg = artifacts.load(cfg.get("outputs_root", "outputs"), "segment", seg_key)
+            seg = artifacts.load(cfg.outputs_root, "segment", seg_key)
             if "segment" in seg.config:  # over today's defaults, as features
                 ext.segment = OmegaConf.merge(ext.segment, OmegaConf.create(seg.config["segment"]))
         ext.segment = OmegaConf.merge(ext.segment, rig_overrides(cfg))  # the new rig's own keys win
@@ -158,7 +151,7 @@ def run_shard(cfg: DictConfig, index: int) -> tuple[artifacts.Artifact, artifact
         cfg.shard = index
     started = time.perf_counter()
     seg = segment.run(cfg)
-    feats = features.run(_pinned(cfg, segment=seg.key))
+    feats = featurise.featurise(_pinned(cfg, segment=seg.key))
     shard = seg.config["shard"]
     log.info("extract shard %d/%d (index rows %d-%d): %d captures -> %s (%.1f s)", index, shard["of"],
              shard["rows"][0], shard["rows"][1] - 1, int(feats.manifest.get("counts", {}).get("captures", 0)),
@@ -178,7 +171,7 @@ def _sample_description(task: dict):
         rgb = read_rgb(task["segment"]["rgb"])
     except AffordlearnError as err:
         return str(err)
-    return features.describe_arrays(res["xyz"], res["pixel"], res["plane"], rgb, res["mask"], task["params"],
+    return featurise.describe_arrays(res["xyz"], res["pixel"], res["plane"], rgb, res["mask"], task["params"],
                                     task["seed"], task["segment"]["depth"])
 
 
@@ -191,15 +184,15 @@ def fit_feature_models(cfg: DictConfig, ing: artifacts.Artifact) -> artifacts.Ar
     """
     rows, root = files.read_index(ing)
     seed = int(cfg.seed)
-    sample = features.fit_sample_rows(len(rows), cfg.features.get("fit_sample"), seed)
-    folder, synth_inputs = features.material_folder(cfg)
+    sample = featurise.fit_sample_rows(len(rows), cfg.features.fit_sample, seed)
+    folder, synth_inputs = featurise.material_folder(cfg)
     params = FeatureParams.from_config(cfg.features)
     tasks, _ = segment.capture_tasks(cfg, segment.ingest_intrinsics(ing), [rows[i] for i in sample], root)
     config = {"segment": cfg.segment, "features": cfg.features, "seed": seed,
               "material_folder": str(folder) if "synth" not in synth_inputs else None}
 
     def build(out: artifacts.Staging) -> None:
-        embedder, reason = features.load_embedder_from_config(cfg)
+        embedder, reason = featurise.load_embedder_from_config(cfg)
         work = [{"segment": t, "params": params, "seed": seed} for t in tasks]
         results = parallel_map(_sample_description, work, n_jobs=int(cfg.n_jobs), desc="fit sample")
         descs, used = [], []
@@ -211,7 +204,7 @@ def fit_feature_models(cfg: DictConfig, ing: artifacts.Artifact) -> artifacts.Ar
                 used.append(task["capture"])
         if not descs:
             raise AffordlearnError(f"{ing.path}: no capture of the fit sample could be featurised")
-        models = features.fit_models(descs, folder, params, cfg, embedder, reason, out)
+        models = featurise.fit_models(descs, folder, params, cfg, embedder, reason, out)
         files.save_codebooks(out.dir / "codebooks.npz", models.codebooks)
         models.material.save_npz(out.dir / "material_model.npz")
         (out.dir / "sample.csv").write_text("capture\n" + "".join(f"{c}\n" for c in used))
@@ -261,8 +254,6 @@ def _carry_skips(out: artifacts.Staging, parts: list[artifacts.Artifact]) -> Non
 def merge_shards(cfg: DictConfig, ing: artifacts.Artifact, models: artifacts.Artifact,
                  parts: list[tuple[artifacts.Artifact, artifacts.Artifact]]) -> artifacts.Artifact:
     """One segment and one features artifact from the shards' (files identical to an unsharded run)."""
-    import cv2
-
     merged = {"shards": len(parts), "batch": int(cfg.features.batch)}
     segs = [s for s, _ in parts]
     feats = [f for _, f in parts]
@@ -276,8 +267,8 @@ def merge_shards(cfg: DictConfig, ing: artifacts.Artifact, models: artifacts.Art
                 _copy_tree(art.path / sub, out.dir / sub)
             header, rows = _csv_rows(art.file("segments.csv"))
             table += rows
-            sheet = cv2.cvtColor(cv2.imread(str(art.file("contact_sheet.png")), cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
-            thumbs += _thumbnails(sheet, int(art.manifest["counts"].get("thumbnails", 0)), columns)
+            thumbs += _thumbnails(read_rgb(art.file("contact_sheet.png")), int(art.manifest["counts"].get("thumbnails", 0)),
+                                  columns)
             sources.update(art.manifest.get("notes", {}).get("mask_source", {}))
         _write_csv(out.dir / "segments.csv", header, table)
         write_png(out.dir / "contact_sheet.png", tile_grid(thumbs, columns))

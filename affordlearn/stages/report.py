@@ -16,7 +16,7 @@ from affordlearn.analysis import report as doc
 from affordlearn.analysis.seeds import transfer_spread_text
 from affordlearn.errors import AffordlearnError
 from affordlearn.text import display_name
-from affordlearn.stages import STAGES
+from affordlearn.stages import stage_rank
 from affordlearn.stages._analysis import provenance_chain
 from affordlearn.stages._common import hydra_stage
 
@@ -234,9 +234,9 @@ def _checklist(inputs: dict, seeds: artifacts.Artifact | None, trained_on: str) 
 def transfers_of(cfg, train: artifacts.Artifact) -> list[artifacts.Artifact]:
     """Every transfer of ``train``: ``inputs.transfer``, else per real dataset the one
     :func:`affordlearn.artifacts.choose` takes (several settings on one dataset: the default ones)."""
-    if (cfg.get("inputs") or {}).get("transfer"):
+    if cfg.inputs.transfer:
         return [artifacts.resolve_input(cfg, "transfer", built_from=train)]
-    outputs_root = cfg.get("outputs_root", "outputs")
+    outputs_root = cfg.outputs_root
     by_dataset: dict[str, list[artifacts.Artifact]] = {}
     for art in artifacts.made_from(outputs_root, "transfer", train):
         by_dataset.setdefault(artifacts.real_dataset(art), []).append(art)
@@ -333,8 +333,7 @@ def _capture_folder(outputs_root, art: artifacts.Artifact) -> str | None:
 def _provenance(outputs_root, inputs: dict[str, artifacts.Artifact],
                 train: artifacts.Artifact) -> tuple[list[doc.Block], dict]:
     chain = provenance_chain(outputs_root, inputs.values())
-    order = {name: i for i, name in enumerate(STAGES)}
-    chain.sort(key=lambda a: (order.get(a.stage, len(order)), _finished(a)))
+    chain.sort(key=lambda a: (stage_rank(a.stage), _finished(a)))
     blocks = [doc.heading("6. Provenance: data, configs and artifacts")]
     dataset = _capture_folder(outputs_root, train)  # the training data, never a transfer's real captures
     blocks.append(doc.paragraph(f"Dataset: `{dataset}` ({artifacts.dataset_of(outputs_root, train)})"
@@ -367,7 +366,7 @@ def _provenance(outputs_root, inputs: dict[str, artifacts.Artifact],
 
 
 def run(cfg) -> artifacts.Artifact:
-    outputs_root = cfg.get("outputs_root", "outputs")
+    outputs_root = cfg.outputs_root
     # One pinned run: the evaluate artifact (given or latest) names the train artifact, and every
     # other input must come from that same train (given keys of another run are refused).
     evaluate = artifacts.resolve_input(cfg, "evaluate")
