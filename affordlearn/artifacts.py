@@ -133,7 +133,7 @@ def _imports_in_source(source: str, filename: str, here: str, package: str) -> f
             else:
                 base = node.module or ""
             found.add(base)
-            # ``from affordlearn.stages import segment`` imports the submodule segment.
+            # ``from affordlearn.geometry import segment_folder`` imports the submodule segment_folder.
             found.update(f"{base}.{alias.name}" for alias in node.names)
     return frozenset(m for m in found if m == package or m.startswith(package + "."))
 

@@ -1,7 +1,7 @@
 """The extract pipeline: ingest -> segment -> features on one folder of captures, with one config.
 
 ``affordlearn extract`` (stages/extract.py) is :func:`extract`; predict and transfer call it on new
-captures. It runs ingest (capture/ingest.py), segment (stages/segment.py's ``run``) and features
+captures. It runs ingest (capture/ingest.py), segment (geometry/segment_folder.py) and features
 (features/featurise.py).
 
 Each sub-stage hashes only its own config section into its key, so the artifacts are the same
@@ -46,7 +46,7 @@ from affordlearn.features import featurise
 from affordlearn.features.vector import FeatureParams
 from affordlearn.parallel import parallel_map
 from affordlearn.sheets import tile_grid
-from affordlearn.stages import segment
+from affordlearn.geometry import segment_folder
 from affordlearn.stages._common import compose_config, shard_of
 
 log = logging.getLogger("affordlearn.extract")
@@ -79,7 +79,7 @@ def extract(cfg: DictConfig) -> artifacts.Artifact:
     shards = int(cfg.shards)  # config_check.RULES: an integer >= 1
     if shards == 1 and cfg.get("shard") is None:
         art = None
-        for name, run in (("ingest", ingest), ("segment", segment.run), ("features", featurise.featurise)):
+        for name, run in (("ingest", ingest), ("segment", segment_folder.segment_folder), ("features", featurise.featurise)):
             started = time.perf_counter()
             art = run(cfg)
             log.info("extract: %s -> %s (%.1f s)", name, art.path, time.perf_counter() - started)
@@ -150,7 +150,7 @@ def run_shard(cfg: DictConfig, index: int) -> tuple[artifacts.Artifact, artifact
     with open_dict(cfg):
         cfg.shard = index
     started = time.perf_counter()
-    seg = segment.run(cfg)
+    seg = segment_folder.segment_folder(cfg)
     feats = featurise.featurise(_pinned(cfg, segment=seg.key))
     shard = seg.config["shard"]
     log.info("extract shard %d/%d (index rows %d-%d): %d captures -> %s (%.1f s)", index, shard["of"],
@@ -164,7 +164,7 @@ def run_shard(cfg: DictConfig, index: int) -> tuple[artifacts.Artifact, artifact
 
 def _sample_description(task: dict):
     """Segment one capture of the fit sample and describe it, in memory (runs in a worker)."""
-    res = segment.segment_capture(task["segment"])
+    res = segment_folder.segment_capture(task["segment"])
     if "reason" in res:
         return res["reason"]
     try:
@@ -187,7 +187,7 @@ def fit_feature_models(cfg: DictConfig, ing: artifacts.Artifact) -> artifacts.Ar
     sample = featurise.fit_sample_rows(len(rows), cfg.features.fit_sample, seed)
     folder, synth_inputs = featurise.material_folder(cfg)
     params = FeatureParams.from_config(cfg.features)
-    tasks, _ = segment.capture_tasks(cfg, segment.ingest_intrinsics(ing), [rows[i] for i in sample], root)
+    tasks, _ = segment_folder.capture_tasks(cfg, segment_folder.ingest_intrinsics(ing), [rows[i] for i in sample], root)
     config = {"segment": cfg.segment, "features": cfg.features, "seed": seed,
               "material_folder": str(folder) if "synth" not in synth_inputs else None}
 

@@ -21,7 +21,7 @@ from hydra import compose, initialize_config_dir
 
 from affordlearn.geometry.segment import SegmentationError, segment_on_support
 from affordlearn.stages._common import CONF_DIR
-from affordlearn.stages.segment import segment_kwargs
+from affordlearn.geometry.segment_folder import segment_kwargs
 from affordlearn.synth.catalogue import CATALOGUE, build_parts, sample_instance
 from affordlearn.synth.noise import KinectParams, to_millimetres
 from affordlearn.synth.render import PinholeCamera, ViewRanges, render, sample_view

@@ -51,10 +51,10 @@ def test_editing_a_features_function_changes_features_and_downstream_keys_only(t
 
 def test_module_closure_follows_function_level_and_from_package_imports():
     names = {p.relative_to(artifacts.PACKAGE_ROOT).as_posix() for p in artifacts.module_closure("affordlearn.stages.extract")}
-    # ``from affordlearn.stages import segment`` brings the submodule and what it imports.
-    assert {"stages/extract.py", "features/featurise.py", "stages/segment.py", "capture/ingest.py",
+    # ``from affordlearn.geometry import segment_folder`` brings the submodule and what it imports.
+    assert {"stages/extract.py", "features/featurise.py", "geometry/segment_folder.py", "capture/ingest.py",
             "features/fpfh.py", "features/material.py", "artifacts.py", "__init__.py"} <= names
-    seg = {p.relative_to(artifacts.PACKAGE_ROOT).as_posix() for p in artifacts.module_closure("affordlearn.stages.segment")}
+    seg = {p.relative_to(artifacts.PACKAGE_ROOT).as_posix() for p in artifacts.module_closure("affordlearn.geometry.segment_folder")}
     assert not {"features/fpfh.py", "features/material.py", "features/vector.py", "synth/render.py"} & seg
 
 

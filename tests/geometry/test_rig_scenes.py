@@ -11,7 +11,7 @@ from omegaconf import OmegaConf
 
 from affordlearn.geometry.segment import SegmentationError, segment_on_support
 from affordlearn.stages._common import CONF_DIR
-from affordlearn.stages.segment import segment_kwargs
+from affordlearn.geometry.segment_folder import segment_kwargs
 from affordlearn.synth import catalogue as C
 from affordlearn.synth import meshes as M
 from affordlearn.synth.noise import to_millimetres

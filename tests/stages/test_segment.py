@@ -13,6 +13,7 @@ from omegaconf import OmegaConf
 
 from affordlearn.geometry.backproject import check_intrinsics
 from affordlearn.geometry.shape import table_aligned_box
+from affordlearn.geometry import segment_folder
 from affordlearn.stages import ingest, segment
 from affordlearn.stages._common import CONF_DIR
 from tests.conftest import DOA, need_shared
@@ -111,12 +112,12 @@ def test_real_kinect_captures_yield_tool_sized_objects():
     """
     data = need_shared(DOA)
     k = check_intrinsics(json.loads((data / "intrinsics.json").read_text()))
-    kwargs = segment.segment_kwargs(OmegaConf.load(Path(CONF_DIR) / "segment" / "default.yaml"), seed=0)
+    kwargs = segment_folder.segment_kwargs(OmegaConf.load(Path(CONF_DIR) / "segment" / "default.yaml"), seed=0)
     longest = []
     depths = sorted(data.glob("*/*_depth.png"))
     assert len(depths) == 142
     for depth in depths:
-        res = segment.segment_capture({
+        res = segment_folder.segment_capture({
             "capture": depth.stem, "object": depth.parent.name, "depth": str(depth),
             "rgb": str(depth).replace("_depth.png", "_rgb.jpg"), "intrinsics": k, "kwargs": kwargs,
             "thumb_width": 64,
@@ -147,7 +148,7 @@ def test_cornell_rgbd_objects_are_found_not_the_wall_behind_the_table():
     k = check_intrinsics(json.loads((data / "intrinsics.json").read_text()))
     scfg = OmegaConf.load(Path(CONF_DIR) / "segment" / "default.yaml")
     scfg.registration_px = 0
-    kwargs = segment.segment_kwargs(scfg, seed=0)
+    kwargs = segment_folder.segment_kwargs(scfg, seed=0)
     found, walls = 0, []
     with open(data / "object_centres.csv", newline="") as f:
         centres = list(csv.DictReader(f))
