@@ -3,15 +3,18 @@
 The guide marks the blocks a user types with ``<!-- walkthrough: <name> -->``. This test reads
 those blocks, not copies of them: it writes the guide's Kinect v1 ``intrinsics.json`` into two
 user folders (synthetic captures re-laid under user names, one with a ``labels.csv`` written as
-the guide says, one without), then runs each block's commands through ``python -m affordlearn``
-in a fresh working directory. Only settings that make the run small are appended (fewer
+the guide says, one without), then runs each block's commands through the command line's entry
+point (``affordlearn.cli.main``, what ``affordlearn`` and ``python -m affordlearn`` call; tests/test_cli.py
+runs it as a process) in this process, in a fresh working directory. Only settings that make the run small are appended (fewer
 synthetic objects, splits and codebook words, no CNN), never one the guide's commands depend on.
 A renamed key, a moved output or a stage that stops accepting the guide's options fails here.
 """
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import io
 import json
 import os
 import re
@@ -87,14 +90,27 @@ def relay(synth_captures: Path, target: Path, objects: list[str], intrinsics: di
 class Walkthrough:
     def __init__(self, cwd: Path):
         self.cwd = cwd
-        self.env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
         self.runs: list[tuple[list[str], subprocess.CompletedProcess]] = []
 
     def run(self, args: list[str], small: bool = True) -> subprocess.CompletedProcess:
+        """``affordlearn <args>`` in ``cwd``: its exit status, stdout and stderr."""
+        from affordlearn.cli import main
+
         extra = SMALL.get(args[0], []) if small else []
-        done = subprocess.run([sys.executable, "-m", "affordlearn", *args, *extra, "n_jobs=1"]
-                              if args[0] not in ("list",) else [sys.executable, "-m", "affordlearn", *args],
-                              cwd=self.cwd, env=self.env, capture_output=True, text=True)
+        argv = list(args) if args[0] in ("list",) else [*args, *extra, "n_jobs=1"]
+        out, err = io.StringIO(), io.StringIO()
+        here, saved_argv = os.getcwd(), sys.argv
+        os.chdir(self.cwd)
+        try:
+            with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+                try:
+                    code = main(argv)
+                except SystemExit as stop:
+                    code = stop.code if isinstance(stop.code, int) else int(stop.code is not None)
+        finally:
+            os.chdir(here)
+            sys.argv = saved_argv
+        done = subprocess.CompletedProcess(["affordlearn", *argv], code, out.getvalue(), err.getvalue())
         self.runs.append((args, done))
         return done
 
