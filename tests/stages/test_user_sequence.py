@@ -76,7 +76,7 @@ def test_a_new_users_sequence_uses_the_inputs_it_should(tmp_path, capsys):
     if not DOA.exists():
         pytest.skip(f"needs {DOA} (the shared data beside the checkout), which is absent")
     root = tmp_path / "outputs"
-    base = [f"outputs_root={root}", "n_jobs=2"]
+    base = [f"outputs_root={root}", "n_jobs=1"]
     # `make paper-tables`, tiny
     for stage, extra in (("synth", TINY_SYNTH), ("extract", []), ("train", SMALL_TRAIN), ("evaluate", ["evaluate.pca_max_components=2"]),
                          ("select", ["select.formats=[png]"]), ("associate", []),
