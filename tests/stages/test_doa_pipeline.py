@@ -21,19 +21,25 @@ DOA = SHARED / "data" / "doa-rgbd"
 TRASHNET = SHARED / "data" / "materials-trashnet"
 CNN = SHARED / "models" / "mobilenetv2-12-int8.onnx"
 VIEWS_PER_OBJECT = 5
+PREDICT_VIEWS = 2  # predict's captures: the first views of each object (more than one, for the per-object mean)
 IMAGES_PER_MATERIAL = 8
+
+
+def _index(path: Path, views: int) -> Path:
+    """An index file of the first ``views`` views of each object."""
+    with open(path, "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(["capture", "object", "rgb", "depth"])
+        for obj in sorted(p for p in DOA.iterdir() if p.is_dir()):
+            for rgb in sorted(obj.glob("*_rgb.jpg"))[:views]:
+                stem = rgb.name[: -len("_rgb.jpg")]
+                writer.writerow([stem, obj.name, f"{obj.name}/{rgb.name}", f"{obj.name}/{stem}_depth.png"])
+    return path
 
 
 def _subset(tmp_path: Path) -> tuple[Path, Path]:
     """An index file of 5 views per object and a small material folder (symlinks, in tmp only)."""
-    index = tmp_path / "index.csv"
-    with open(index, "w", newline="") as f:
-        writer = csv.writer(f)
-        writer.writerow(["capture", "object", "rgb", "depth"])
-        for obj in sorted(p for p in DOA.iterdir() if p.is_dir()):
-            for rgb in sorted(obj.glob("*_rgb.jpg"))[:VIEWS_PER_OBJECT]:
-                stem = rgb.name[: -len("_rgb.jpg")]
-                writer.writerow([stem, obj.name, f"{obj.name}/{rgb.name}", f"{obj.name}/{stem}_depth.png"])
+    index = _index(tmp_path / "index.csv", VIEWS_PER_OBJECT)
     materials = tmp_path / "materials"
     for cls in sorted(p for p in TRASHNET.iterdir() if p.is_dir()):
         (materials / cls.name).mkdir(parents=True)
@@ -91,19 +97,21 @@ def test_doa_rgbd_end_to_end_with_object_splits(tmp_path):
                 test_objects = {object_of[c] for c in captures[~row]}
                 assert not train_objects & test_objects
 
-    # predict on those captures (the model's features reused): a picture per capture, the contact
-    # sheet and the per-object table; evaluate's fitted kNN scores them without a refit
+    # predict on the first views of those objects (the model's codebooks and material model reused): a
+    # picture per capture, the contact sheet and the per-object table; evaluate's fitted kNN scores them
+    # without a refit
     from affordlearn.evaluation.methods import METHODS
     from affordlearn.stages import predict
 
+    few = _index(tmp_path / "predict_index.csv", PREDICT_VIEWS)
     made = predict.run(fakes.compose("predict", outputs, [
-        f"model={trained.key}", f"captures={DOA}", f"ingest.index_file={index}", "method=knn", "n_jobs=2"]))  # a real-data model: named
+        f"model={trained.key}", f"captures={DOA}", f"ingest.index_file={few}", "method=knn", "n_jobs=2"]))  # a real-data model: named
     assert made.manifest["notes"]["fitted_knn"] == f"evaluate {art.key}"
     long = pd.read_csv(made.path / "predictions.csv")
     captures = sorted(set(long["capture"]))
-    assert len(captures) == 10 * VIEWS_PER_OBJECT
+    assert len(captures) == 10 * PREDICT_VIEWS
     assert sorted(p.stem for p in (made.path / "pictures").glob("*.png")) == captures
     assert (made.path / "contact_sheet.png").stat().st_size > 0
     per_object = pd.read_csv(made.path / "per_object.csv")
-    assert set(per_object["n_views"]) == {VIEWS_PER_OBJECT} and per_object["object"].nunique() == 10
+    assert set(per_object["n_views"]) == {PREDICT_VIEWS} and per_object["object"].nunique() == 10
     assert ((per_object["score"] >= METHODS["knn"].threshold) == per_object["predicted"]).all()
