@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import os
+import subprocess
+import sys
 from pathlib import Path
 
 import cv2
@@ -25,6 +29,28 @@ def need_shared(path: Path) -> Path:
     if not path.exists():
         pytest.skip(f"needs {path} (the shared data beside the checkout), which is absent")
     return path
+
+
+def affordlearn(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
+    """``affordlearn <args>`` run through the command line's entry point (``affordlearn.cli.main``) in
+    this process, in ``cwd`` when given: its exit status, stdout and stderr. No Python and open3d
+    import per command; tests/test_cli.py runs the entry point as a process."""
+    from affordlearn.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    here, argv = os.getcwd(), sys.argv
+    if cwd is not None:
+        os.chdir(cwd)
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            try:
+                code = main(list(args))
+            except SystemExit as stop:
+                code = stop.code if isinstance(stop.code, int) else int(stop.code is not None)
+    finally:
+        os.chdir(here)
+        sys.argv = argv
+    return subprocess.CompletedProcess(["affordlearn", *args], code, out.getvalue(), err.getvalue())
 
 
 AFFORDANCES = ["containing", "cutting", "pouring"]

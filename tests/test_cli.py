@@ -1,4 +1,4 @@
-"""The dispatcher: stage list, unknown stage, running a stage and a multirun through it."""
+"""The dispatcher: stage list, unknown stage, running a stage (as a process) and a multirun through it."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ import sys
 
 from affordlearn.cli import main
 from affordlearn.stages import STAGES
+from tests.conftest import affordlearn
 
 
 def test_no_arguments_lists_every_stage(capsys):
@@ -34,7 +35,7 @@ def test_stage_runs_through_cli_and_bad_folder_is_one_line(tmp_path, tiny_datase
     assert list((tmp_path / "out" / "ingest").glob("*/manifest.json"))
     # nothing Hydra-timestamped outside the artifact
     assert not (tmp_path / "outputs").exists() and not (tmp_path / ".hydra").exists()
-    bad = _run(["ingest", f"captures={tmp_path / 'nope'}", f"outputs_root={tmp_path / 'out'}"], tmp_path)
+    bad = affordlearn("ingest", f"captures={tmp_path / 'nope'}", f"outputs_root={tmp_path / 'out'}", cwd=tmp_path)
     assert bad.returncode == 2
     assert "Traceback" not in bad.stderr
     lines = [l for l in bad.stderr.splitlines() if "error" in l]
@@ -42,8 +43,8 @@ def test_stage_runs_through_cli_and_bad_folder_is_one_line(tmp_path, tiny_datase
 
 
 def test_multirun_through_cli(tmp_path, tiny_dataset):
-    r = _run(["ingest", "-m", f"captures={tiny_dataset}", f"outputs_root={tmp_path / 'out'}",
-              "ingest.require_labels=true,false"], tmp_path)
+    r = affordlearn("ingest", "-m", f"captures={tiny_dataset}", f"outputs_root={tmp_path / 'out'}",
+                    "ingest.require_labels=true,false", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     # two configs -> two artifacts
     assert len(list((tmp_path / "out" / "ingest").glob("*/manifest.json"))) == 2

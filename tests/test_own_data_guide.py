@@ -4,28 +4,25 @@ The guide marks the blocks a user types with ``<!-- walkthrough: <name> -->``. T
 those blocks, not copies of them: it writes the guide's Kinect v1 ``intrinsics.json`` into two
 user folders (synthetic captures re-laid under user names, one with a ``labels.csv`` written as
 the guide says, one without), then runs each block's commands through the command line's entry
-point (``affordlearn.cli.main``, what ``affordlearn`` and ``python -m affordlearn`` call; tests/test_cli.py
-runs it as a process) in this process, in a fresh working directory. Only settings that make the run small are appended (fewer
+point in this process (``tests.conftest.affordlearn``), in a fresh working directory. Only settings that make the run small are appended (fewer
 synthetic objects, splits and codebook words, no CNN), never one the guide's commands depend on.
 A renamed key, a moved output or a stage that stops accepting the guide's options fails here.
 """
 
 from __future__ import annotations
 
-import contextlib
 import csv
-import io
 import json
-import os
 import re
 import shlex
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import pandas as pd
 import pytest
+
+from tests.conftest import affordlearn
 
 ROOT = Path(__file__).resolve().parents[1]
 GUIDE = ROOT / "docs" / "OWN_DATA.md"
@@ -93,24 +90,9 @@ class Walkthrough:
         self.runs: list[tuple[list[str], subprocess.CompletedProcess]] = []
 
     def run(self, args: list[str], small: bool = True) -> subprocess.CompletedProcess:
-        """``affordlearn <args>`` in ``cwd``: its exit status, stdout and stderr."""
-        from affordlearn.cli import main
-
         extra = SMALL.get(args[0], []) if small else []
-        argv = list(args) if args[0] in ("list",) else [*args, *extra, "n_jobs=1"]
-        out, err = io.StringIO(), io.StringIO()
-        here, saved_argv = os.getcwd(), sys.argv
-        os.chdir(self.cwd)
-        try:
-            with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-                try:
-                    code = main(argv)
-                except SystemExit as stop:
-                    code = stop.code if isinstance(stop.code, int) else int(stop.code is not None)
-        finally:
-            os.chdir(here)
-            sys.argv = saved_argv
-        done = subprocess.CompletedProcess(["affordlearn", *argv], code, out.getvalue(), err.getvalue())
+        done = affordlearn(*args, cwd=self.cwd) if args[0] in ("list",) else affordlearn(*args, *extra, "n_jobs=1",
+                                                                                          cwd=self.cwd)
         self.runs.append((args, done))
         return done
 

@@ -17,7 +17,7 @@ import pytest
 from affordlearn import artifacts
 from affordlearn.errors import AffordlearnError
 from affordlearn.stages import ingest
-from tests.conftest import DOA, need_shared
+from tests.conftest import DOA, affordlearn, need_shared
 
 
 def _ingest(compose_cfg, data, out, *extra):
@@ -191,9 +191,8 @@ def test_empty_folder(compose_cfg, tmp_path):
         _ingest(compose_cfg, d, tmp_path / "out")
 
 
-def _cli(args, cwd, **kw):
-    return subprocess.run([sys.executable, "-m", "affordlearn", "ingest", *args], cwd=cwd,
-                          capture_output=True, text=True, timeout=120, **kw)
+def _cli(args, cwd):
+    return affordlearn("ingest", *args, cwd=cwd)
 
 
 def test_on_error_fail_exits_nonzero_with_one_line(tiny_dataset, tmp_path):

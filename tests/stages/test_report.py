@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import base64
 import re
-import sys
 
 import pandas as pd
 import pytest
@@ -129,13 +128,11 @@ def test_missing_input_is_a_one_line_error(tmp_path):
         report.run(fakes.compose("report", pipe["outputs"]))
 
 
-@pytest.mark.slow
 def test_cli_with_no_arguments_prints_the_path_last(pipeline, artifact):
-    import subprocess
+    from tests.conftest import affordlearn
 
     root = pipeline["outputs"].parent
-    done = subprocess.run([sys.executable, "-m", "affordlearn", "report"], cwd=root, capture_output=True, text=True,
-                          timeout=120, env={**__import__("os").environ, "OMP_NUM_THREADS": "1"})
+    done = affordlearn("report", cwd=root)
     assert done.returncode == 0, done.stderr
     last = done.stdout.strip().splitlines()[-1]
     assert last == str((artifact.path / "report.html").resolve())

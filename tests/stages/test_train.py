@@ -13,6 +13,7 @@ import _evaluation_fakes as fakes  # noqa: E402
 from affordlearn import artifacts  # noqa: E402
 from affordlearn.errors import AffordlearnError  # noqa: E402
 from affordlearn.stages import _common, train  # noqa: E402
+from tests.conftest import affordlearn  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -120,8 +121,7 @@ def test_unknown_affordance_lists_the_valid_ones():
     problem = _common.check_affordance_overrides(["+affordance=stiring"])
     assert problem.startswith("unknown affordance 'stiring'; valid affordances: containing, cutting,")
     assert _common.check_affordance_overrides(["-m", "+affordance=pouring,mixing"]).startswith("unknown affordance 'mixing'")
-    proc = subprocess.run([sys.executable, "-m", "affordlearn", "train", "+affordance=stiring"], cwd=REPO,
-                          capture_output=True, text=True, timeout=60)
+    proc = affordlearn("train", "+affordance=stiring", cwd=REPO)
     assert proc.returncode == 2
     assert proc.stderr.strip().count("\n") == 0 and "valid affordances: containing" in proc.stderr
     assert "Traceback" not in proc.stderr

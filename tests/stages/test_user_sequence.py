@@ -5,7 +5,8 @@ select -> associate -> project); then a small folder of two doa-rgbd objects (th
 one capture with an 8-bit depth image) is extracted, a train on it fails, and evaluate, transfer,
 predict without model=, report (twice), the associate example and the bad settings each do what a
 user can trust: inputs by lineage, never a failed train, every bad setting refused before any work.
-Every command runs through the real command line (``affordlearn.cli.main``) in this process.
+Every command runs through the real command line (``affordlearn.cli.main``) in this process
+(``tests.conftest.affordlearn``).
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import pandas as pd
 import pytest
 
 from affordlearn import artifacts
-from affordlearn.cli import main
+from tests.conftest import affordlearn
 
 SHARED = Path(__file__).resolve().parents[2].parent / "shared"
 DOA = SHARED / "data" / "doa-rgbd"
@@ -50,15 +51,10 @@ def small_folder(target: Path) -> Path:
     return target
 
 
-def run(capsys, *args: str) -> tuple[int, str, str]:
+def run(*args: str) -> tuple[int, str, str]:
     """Exit status, stdout and stderr of ``affordlearn <args>``."""
-    capsys.readouterr()
-    try:
-        code = main(list(args))
-    except SystemExit as stop:
-        code = stop.code if isinstance(stop.code, int) else 1
-    captured = capsys.readouterr()
-    return code, captured.out, captured.err
+    done = affordlearn(*args)
+    return done.returncode, done.stdout, done.stderr
 
 
 def refused(code: int, err: str, *expected: str) -> str:
@@ -72,7 +68,7 @@ def refused(code: int, err: str, *expected: str) -> str:
 
 @pytest.mark.slow
 @pytest.mark.shared
-def test_a_new_users_sequence_uses_the_inputs_it_should(tmp_path, capsys):
+def test_a_new_users_sequence_uses_the_inputs_it_should(tmp_path):
     if not DOA.exists():
         pytest.skip(f"needs {DOA} (the shared data beside the checkout), which is absent")
     root = tmp_path / "outputs"
@@ -81,7 +77,7 @@ def test_a_new_users_sequence_uses_the_inputs_it_should(tmp_path, capsys):
     for stage, extra in (("synth", TINY_SYNTH), ("extract", []), ("train", SMALL_TRAIN), ("evaluate", ["evaluate.pca_max_components=2"]),
                          ("select", ["select.formats=[png]"]), ("associate", []),
                          ("project", ["project.objects_per_affordance=1"])):
-        code, _, err = run(capsys, stage, *base, *extra)
+        code, _, err = run(stage, *base, *extra)
         assert code == 0, (stage, err)
     synthetic_train = artifacts.find_latest(root, "train")
     assert artifacts.is_synthetic(root, synthetic_train)
@@ -89,26 +85,26 @@ def test_a_new_users_sequence_uses_the_inputs_it_should(tmp_path, capsys):
     # the bad settings: one line, exit 2, before any work (nothing new under the outputs root)
     before = sorted(p.relative_to(root) for p in root.rglob("*") if ".used" not in p.parts)
     folder = small_folder(tmp_path / "doa-small")
-    refused(*run(capsys, "train", *base, "+split.grup_by=object")[::2], "split.grup_by: no such setting")
-    refused(*run(capsys, "predict", *base, f"captures={folder}", "method=lmca_sharde")[::2],
+    refused(*run("train", *base, "+split.grup_by=object")[::2], "split.grup_by: no such setting")
+    refused(*run("predict", *base, f"captures={folder}", "method=lmca_sharde")[::2],
             "method=lmca_sharde: must be one of lmca, knn, svm, cnn_svm, lmca_shared")
-    refused(*run(capsys, "predict", *base, f"captures={folder}", "lmca_shared.cnn_components=-1")[::2],
+    refused(*run("predict", *base, f"captures={folder}", "lmca_shared.cnn_components=-1")[::2],
             "lmca_shared.cnn_components=-1: must be an integer >= 0")
     assert sorted(p.relative_to(root) for p in root.rglob("*") if ".used" not in p.parts) == before
 
     # the user's folder: extracted (the 8-bit capture skipped), then a train on it that cannot train
-    code, _, err = run(capsys, "extract", *base, f"captures={folder}")
+    code, _, err = run("extract", *base, f"captures={folder}")
     assert code == 0, err
-    refused(*run(capsys, "train", *base, "+affordance=stirring")[::2],
+    refused(*run("train", *base, "+affordance=stirring")[::2],
             "no affordance could be trained (stirring: not trainable: 2 positives)")  # in the training side
     failed = artifacts.find_latest(root, "train")
     assert failed.key != synthetic_train.key and artifacts.failure(failed) is not None
     # the next stage names the cause instead of running on it
-    refused(*run(capsys, "evaluate", *base)[::2], f"train artifact {failed.key}: no affordance could be trained",
+    refused(*run("evaluate", *base)[::2], f"train artifact {failed.key}: no affordance could be trained",
             "give another with inputs.train=<key>")
 
     # transfer scores the model trained on synthetic captures, never the latest (real, failed) train
-    code, _, err = run(capsys, "transfer", *base, f"captures={folder}", *SMALL_TRANSFER)
+    code, _, err = run("transfer", *base, f"captures={folder}", *SMALL_TRANSFER)
     assert code == 0, err
     transfer = artifacts.complete_artifacts(root, "transfer")[0]
     assert transfer.manifest["inputs"]["train"]["key"] == synthetic_train.key
@@ -116,7 +112,7 @@ def test_a_new_users_sequence_uses_the_inputs_it_should(tmp_path, capsys):
     assert "pouring" in set(scored["affordance"])  # Mug pours, Knife does not; the synthetic model trained it
 
     # predict without model=: the same synthetic-trained model, and every capture gets its vote shares
-    code, _, err = run(capsys, "predict", *base, f"captures={folder}", *SMALL_TRANSFER)
+    code, _, err = run("predict", *base, f"captures={folder}", *SMALL_TRANSFER)
     assert code == 0, err
     predicted = artifacts.complete_artifacts(root, "predict")[0]
     assert predicted.manifest["inputs"]["train"]["key"] == synthetic_train.key
@@ -124,11 +120,11 @@ def test_a_new_users_sequence_uses_the_inputs_it_should(tmp_path, capsys):
     assert set(shares["capture"]) == {c for cs in OBJECTS.values() for c in cs}  # Mug004 skipped by ingest
     assert shares["score"].notna().all() and shares["affordance"].nunique() >= 1
     # on_error=fail fails on the reused ingest that skipped the 8-bit capture
-    refused(*run(capsys, "predict", *base, f"captures={folder}", *SMALL_TRANSFER, "on_error=fail")[::2],
+    refused(*run("predict", *base, f"captures={folder}", *SMALL_TRANSFER, "on_error=fail")[::2],
             "on_error=fail but this reused ingest artifact skipped 1 item(s), e.g. Mug004")
 
     # report: the synthetic train's evaluate, its transfer (named by dataset), its training data named truly
-    code, out, err = run(capsys, "report", *base)
+    code, out, err = run("report", *base)
     assert code == 0, err
     report = artifacts.find_latest(root, "report")
     md = report.file("report.md").read_text()
@@ -137,14 +133,14 @@ def test_a_new_users_sequence_uses_the_inputs_it_should(tmp_path, capsys):
     synth_key = artifacts.upstream(root, synthetic_train, "synth").key
     assert f"measured on the synthetic data (synth {synth_key})" in md
     assert f"transfer `{transfer.key}` scored `{folder}`" in md  # provenance: the training data, then the real
-    code, _, err = run(capsys, "report", *base)  # again: the same inputs, the same artifact
+    code, _, err = run("report", *base)  # again: the same inputs, the same artifact
     assert code == 0 and artifacts.find_latest(root, "report").key == report.key, err
 
     # the README's associate example makes another Table 2; the default report keeps the default one
     example = ["associate.divergence=symmetric_kl"]
-    refused(*run(capsys, "associate", *base, *example)[::2], f"train artifact {failed.key}")  # the latest train failed
-    code, _, err = run(capsys, "associate", *base, *example, f"inputs.train={synthetic_train.key}")
+    refused(*run("associate", *base, *example)[::2], f"train artifact {failed.key}")  # the latest train failed
+    code, _, err = run("associate", *base, *example, f"inputs.train={synthetic_train.key}")
     assert code == 0, err
     assert len(artifacts.made_from(root, "associate", synthetic_train)) == 2
-    code, _, err = run(capsys, "report", *base)
+    code, _, err = run("report", *base)
     assert code == 0 and artifacts.find_latest(root, "report").key == report.key, err
