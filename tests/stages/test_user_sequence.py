@@ -27,6 +27,9 @@ DOA = SHARED / "data" / "doa-rgbd"
 OBJECTS = {"Knife": ["Knife001", "Knife002", "Knife003"], "Mug": ["Mug001", "Mug002", "Mug003"]}
 TINY_SYNTH = ["synth.n_objects=6", "synth.n_captures=15", "synth.materials.crops_per_class=2",
               "synth.plan.iterations=300", "synth.contact_sheet.n=4"]
+#: few codebook words and a small material model (transfer and predict featurise as the model's extract did)
+SMALL_EXTRACT = ["features.fpfh.words=[6,6,6]", "features.hog.words=6", "features.material.classifier.n_pca=8",
+                 "features.material.classifier.n_gmm=2"]
 #: few splits, a one-point grid and 1-NN, so 15 synthetic captures train (each class needs k + 1 per CV fold)
 SMALL_TRAIN = ["split.n_splits=2", "split.cv_folds=2", "split.train_fraction=0.8", "lmca.n_neighbors=1",
                "lmca.cs=[1.0]", "lmca.lams=[1.0]"]
@@ -74,7 +77,7 @@ def test_a_new_users_sequence_uses_the_inputs_it_should(tmp_path):
     root = tmp_path / "outputs"
     base = [f"outputs_root={root}", "n_jobs=1"]
     # `make paper-tables`, tiny
-    for stage, extra in (("synth", TINY_SYNTH), ("extract", []), ("train", SMALL_TRAIN), ("evaluate", ["evaluate.pca_max_components=2"]),
+    for stage, extra in (("synth", TINY_SYNTH), ("extract", SMALL_EXTRACT), ("train", SMALL_TRAIN), ("evaluate", ["evaluate.pca_max_components=2"]),
                          ("select", ["select.formats=[png]"]), ("associate", []),
                          ("project", ["project.objects_per_affordance=1"])):
         code, _, err = run(stage, *base, *extra)
@@ -93,7 +96,7 @@ def test_a_new_users_sequence_uses_the_inputs_it_should(tmp_path):
     assert sorted(p.relative_to(root) for p in root.rglob("*") if ".used" not in p.parts) == before
 
     # the user's folder: extracted (the 8-bit capture skipped), then a train on it that cannot train
-    code, _, err = run("extract", *base, f"captures={folder}")
+    code, _, err = run("extract", *base, f"captures={folder}", *SMALL_EXTRACT)
     assert code == 0, err
     refused(*run("train", *base, "+affordance=stirring")[::2],
             "no affordance could be trained (stirring: not trainable: 2 positives)")  # in the training side
