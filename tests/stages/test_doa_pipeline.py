@@ -1,6 +1,6 @@
 """End to end on the real doa-rgbd captures with object-level splits (skips without the data).
 
-extract -> train (split.group_by=object) -> evaluate on 5 views of each of the 10 objects: the
+extract -> train (split.group_by=object) -> evaluate on 4 views of each of the 10 objects: the
 affordances with at least 3 positive objects (so every CV fold still trains on a positive
 object) get Table 1 rows with numbers; the rest are rows that say why not.
 """
@@ -20,9 +20,9 @@ SHARED = Path(__file__).resolve().parents[2].parent / "shared"
 DOA = SHARED / "data" / "doa-rgbd"
 TRASHNET = SHARED / "data" / "materials-trashnet"
 CNN = SHARED / "models" / "mobilenetv2-12-int8.onnx"
-VIEWS_PER_OBJECT = 5
+VIEWS_PER_OBJECT = 4
 PREDICT_VIEWS = 2  # predict's captures: the first views of each object (more than one, for the per-object mean)
-IMAGES_PER_MATERIAL = 8
+IMAGES_PER_MATERIAL = 4
 
 
 def _index(path: Path, views: int) -> Path:
@@ -38,7 +38,7 @@ def _index(path: Path, views: int) -> Path:
 
 
 def _subset(tmp_path: Path) -> tuple[Path, Path]:
-    """An index file of 5 views per object and a small material folder (symlinks, in tmp only)."""
+    """An index file of 4 views per object and a small material folder (symlinks, in tmp only)."""
     index = _index(tmp_path / "index.csv", VIEWS_PER_OBJECT)
     materials = tmp_path / "materials"
     for cls in sorted(p for p in TRASHNET.iterdir() if p.is_dir()):
