@@ -4,8 +4,9 @@ The guide marks the blocks a user types with ``<!-- walkthrough: <name> -->``. T
 those blocks, not copies of them: it writes the guide's Kinect v1 ``intrinsics.json`` into two
 user folders (synthetic captures re-laid under user names, one with a ``labels.csv`` written as
 the guide says, one without), then runs each block's commands through the command line's entry
-point in this process (``tests.conftest.affordlearn``), in a fresh working directory. Only settings that make the run small are appended (fewer
-synthetic objects, splits and codebook words, no CNN), never one the guide's commands depend on.
+point in this process (``tests.conftest.affordlearn``), in a fresh working directory. Only
+settings that make the run small are appended (fewer synthetic objects, splits and codebook
+words, no CNN), never one the guide's commands depend on.
 A renamed key, a moved output or a stage that stops accepting the guide's options fails here.
 """
 
