@@ -10,18 +10,21 @@ import subprocess
 import sys
 from pathlib import Path
 
-import cv2
-import numpy as np
-import pytest
+# One BLAS/OpenMP thread, as `make test` and the CLI set it: before numpy (which cv2 imports) loads
+# OpenBLAS, which reads these once. Set after it, a plain `pytest` ran every BLAS call on all cores,
+# busy-waiting threads on a shared machine.
+for _variable in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_variable, "1")
+
+import cv2  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared"
 DOA = SHARED / "data" / "doa-rgbd"
 CORNELL = SHARED / "data" / "cornell-rgbd"
 TRASHNET = SHARED / "data" / "materials-trashnet"
 SHARED_MODEL = SHARED / "models" / "mobilenetv2-12-int8.onnx"
-
-os.environ.setdefault("OMP_NUM_THREADS", "1")
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 
 def need_shared(path: Path) -> Path:
