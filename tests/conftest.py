@@ -2,13 +2,23 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import os
+import subprocess
+import sys
 from pathlib import Path
 
-import cv2
-import numpy as np
-import pytest
+# One BLAS/OpenMP thread, as `make test` and the CLI set it: before numpy (which cv2 imports) loads
+# OpenBLAS, which reads these once. Set after it, a plain `pytest` ran every BLAS call on all cores,
+# busy-waiting threads on a shared machine.
+for _variable in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_variable, "1")
+
+import cv2  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared"
 DOA = SHARED / "data" / "doa-rgbd"
@@ -16,15 +26,34 @@ CORNELL = SHARED / "data" / "cornell-rgbd"
 TRASHNET = SHARED / "data" / "materials-trashnet"
 SHARED_MODEL = SHARED / "models" / "mobilenetv2-12-int8.onnx"
 
-os.environ.setdefault("OMP_NUM_THREADS", "1")
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-
 
 def need_shared(path: Path) -> Path:
     """Skip the test with a clear reason when the shared data is not beside the checkout."""
     if not path.exists():
         pytest.skip(f"needs {path} (the shared data beside the checkout), which is absent")
     return path
+
+
+def affordlearn(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
+    """``affordlearn <args>`` run through the command line's entry point (``affordlearn.cli.main``) in
+    this process, in ``cwd`` when given: its exit status, stdout and stderr. No Python and open3d
+    import per command; tests/test_cli.py runs the entry point as a process."""
+    from affordlearn.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    here, argv = os.getcwd(), sys.argv
+    if cwd is not None:
+        os.chdir(cwd)
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            try:
+                code = main(list(args))
+            except SystemExit as stop:
+                code = stop.code if isinstance(stop.code, int) else int(stop.code is not None)
+    finally:
+        os.chdir(here)
+        sys.argv = argv
+    return subprocess.CompletedProcess(["affordlearn", *args], code, out.getvalue(), err.getvalue())
 
 
 AFFORDANCES = ["containing", "cutting", "pouring"]

@@ -3,9 +3,10 @@
 The guide marks the blocks a user types with ``<!-- walkthrough: <name> -->``. This test reads
 those blocks, not copies of them: it writes the guide's Kinect v1 ``intrinsics.json`` into two
 user folders (synthetic captures re-laid under user names, one with a ``labels.csv`` written as
-the guide says, one without), then runs each block's commands through ``python -m affordlearn``
-in a fresh working directory. Only settings that make the run small are appended (fewer
-synthetic objects, splits and codebook words, no CNN), never one the guide's commands depend on.
+the guide says, one without), then runs each block's commands through the command line's entry
+point in this process (``tests.conftest.affordlearn``), in a fresh working directory. Only
+settings that make the run small are appended (fewer synthetic objects, splits and codebook
+words, no CNN), never one the guide's commands depend on.
 A renamed key, a moved output or a stage that stops accepting the guide's options fails here.
 """
 
@@ -13,16 +14,16 @@ from __future__ import annotations
 
 import csv
 import json
-import os
 import re
 import shlex
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import pandas as pd
 import pytest
+
+from tests.conftest import affordlearn
 
 ROOT = Path(__file__).resolve().parents[1]
 GUIDE = ROOT / "docs" / "OWN_DATA.md"
@@ -87,14 +88,12 @@ def relay(synth_captures: Path, target: Path, objects: list[str], intrinsics: di
 class Walkthrough:
     def __init__(self, cwd: Path):
         self.cwd = cwd
-        self.env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
         self.runs: list[tuple[list[str], subprocess.CompletedProcess]] = []
 
     def run(self, args: list[str], small: bool = True) -> subprocess.CompletedProcess:
         extra = SMALL.get(args[0], []) if small else []
-        done = subprocess.run([sys.executable, "-m", "affordlearn", *args, *extra, "n_jobs=1"]
-                              if args[0] not in ("list",) else [sys.executable, "-m", "affordlearn", *args],
-                              cwd=self.cwd, env=self.env, capture_output=True, text=True)
+        done = affordlearn(*args, cwd=self.cwd) if args[0] in ("list",) else affordlearn(*args, *extra, "n_jobs=1",
+                                                                                          cwd=self.cwd)
         self.runs.append((args, done))
         return done
 
