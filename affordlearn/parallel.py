@@ -6,10 +6,11 @@ adds contention, so we parallelise across processes and pin each worker to one B
 
 from __future__ import annotations
 
+import sys
 from typing import Callable, Iterable, Sequence, TypeVar
 
 from joblib import Parallel, delayed
-from threadpoolctl import threadpool_limits
+from threadpoolctl import ThreadpoolController
 
 from affordlearn.logs import progress
 
@@ -17,8 +18,16 @@ T = TypeVar("T")
 R = TypeVar("R")
 
 
+_controller: tuple[int, ThreadpoolController] | None = None
+
+
 def _single_threaded(fn: Callable[[T], R], item: T) -> R:
-    with threadpool_limits(limits=1):
+    # Finding the loaded BLAS / OpenMP libraries costs ~4 ms, as much as a small job (evaluate runs
+    # ~3 500): the controller is kept per process, rebuilt only when modules were imported since.
+    global _controller
+    if _controller is None or _controller[0] != len(sys.modules):
+        _controller = (len(sys.modules), ThreadpoolController())
+    with _controller[1].limit(limits=1):
         return fn(item)
 
 

@@ -1,58 +1,65 @@
-"""Binary classification scores: scikit-learn's, with the package's conventions (no warnings, no NaN).
+"""Binary classification scores with scikit-learn's conventions (no warnings, no NaN).
 
 F1, precision and recall are 0 when undefined (no predicted or no true positives), the
 convention of scikit-learn's ``zero_division=0``: an affordance that is never predicted scores 0.
+They are computed from the confusion counts, each one division of integers as scikit-learn
+divides them, so they equal ``precision_recall_fscore_support``'s to the bit
+(tests/evaluation/test_metrics_baselines.py), without its input checks (1-3 ms a call; a run
+scores ~10 000 splits and ~180 000 CV folds). ROC AUC likewise (:func:`roc_auc`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from affordlearn.learn._path import f1_from_counts  # LMCACV's folds' F1
-
 
 SCORE_NAMES = ("f1", "accuracy", "precision", "recall")
 
 
-def f1_score(y_true: np.ndarray, y_pred: np.ndarray) -> float:
-    """F1 of the positive class: 2 TP / (2 TP + FP + FN), 0 when that is 0/0.
-
-    From the counts, as LMCACV's folds score: the baselines' CV calls it about 180 000 times a run
-    (every fold, PCA dimension and split), where scikit-learn's input checks cost 1 ms a call; it
-    equals ``precision_recall_fscore_support``'s F1 (tests/evaluation/test_metrics_baselines.py).
-    """
+def _counts(y_true: np.ndarray, y_pred: np.ndarray) -> tuple[np.ndarray, np.ndarray, int, int, int]:
+    """(truth, prediction, TP, FP, FN) of two equal-shaped label arrays."""
     t = np.asarray(y_true).astype(bool)
     p = np.asarray(y_pred).astype(bool)
     if t.shape != p.shape:
         raise ValueError(f"y_true has shape {t.shape} but y_pred {p.shape}")
-    return f1_from_counts(int(np.sum(t & p)), int(np.sum(~t & p)), int(np.sum(t & ~p)))
+    return t, p, int(np.sum(t & p)), int(np.sum(~t & p)), int(np.sum(t & ~p))
+
+
+def f1_score(y_true: np.ndarray, y_pred: np.ndarray) -> float:
+    """F1 of the positive class: 2 TP / (2 TP + FP + FN), 0 when that is 0/0 (LMCACV's folds' F1)."""
+    from affordlearn.learn._path import f1_from_counts  # here: importing learn/ loads numba
+
+    return f1_from_counts(*_counts(y_true, y_pred)[2:])
 
 
 def binary_scores(y_true: np.ndarray, y_pred: np.ndarray) -> dict[str, float]:
     """F1, accuracy, precision and recall of binary predictions (scikit-learn's, ``zero_division=0``)."""
-    from sklearn.metrics import precision_recall_fscore_support
-
-    t = np.asarray(y_true).astype(bool)
-    p = np.asarray(y_pred).astype(bool)
-    if t.shape != p.shape:
-        raise ValueError(f"y_true has shape {t.shape} but y_pred {p.shape}")
+    t, p, tp, fp, fn = _counts(y_true, y_pred)
     if not t.size:
         return {"f1": 0.0, "accuracy": 0.0, "precision": 0.0, "recall": 0.0}
-    precision, recall, f1, _ = precision_recall_fscore_support(t, p, labels=[True], average=None, zero_division=0)
-    return {"f1": float(f1[0]), "accuracy": float(np.mean(t == p)), "precision": float(precision[0]),
-            "recall": float(recall[0])}
+    return {"f1": 2.0 * tp / (2 * tp + fp + fn) if tp else 0.0, "accuracy": float(np.mean(t == p)),
+            "precision": tp / (tp + fp) if tp else 0.0, "recall": tp / (tp + fn) if tp else 0.0}
 
 
 def roc_auc(y_true: np.ndarray, score: np.ndarray) -> float:
-    """Area under the ROC curve of a continuous score (scikit-learn's ``roc_auc_score``): P(score of a
-    positive > score of a negative), ties counting one half, so a constant score gives 0.5. NaN when
-    ``y_true`` holds only one class: the area is undefined then."""
-    from sklearn.metrics import roc_auc_score
+    """Area under the ROC curve of a continuous score: P(score of a positive > score of a negative),
+    ties counting one half, so a constant score gives 0.5. NaN when ``y_true`` holds only one class:
+    the area is undefined then.
 
+    The Mann-Whitney count from the scores' mid-ranks (exact in floating point), divided once by
+    P x N: scikit-learn's ``roc_auc_score`` sums trapezoids, which differs from this exactly rounded
+    value by at most one unit in the last place (tests/evaluation/test_transfer.py) and costs 5 ms a
+    call in input checks (a transfer scores ~4 000 AUCs).
+    """
     t = np.asarray(y_true).astype(bool)
     s = np.asarray(score, dtype=np.float64)
-    if t.shape != s.shape:
+    if t.shape != s.shape or t.ndim != 1:
         raise ValueError(f"y_true has shape {t.shape} but score {s.shape}")
+    if not np.all(np.isfinite(s)):
+        raise ValueError("score holds NaN or infinite values")
     if t.all() or not t.any():
         return float("nan")
-    return float(roc_auc_score(t, s))
+    _, tie_group, counts = np.unique(s, return_inverse=True, return_counts=True)
+    mid_rank = (np.cumsum(counts) - (counts - 1) / 2.0)[tie_group]  # 1-based, ties share their mean rank
+    n_pos, n_neg = int(t.sum()), int((~t).sum())
+    return float((mid_rank[t].sum() - n_pos * (n_pos + 1) / 2.0) / (n_pos * n_neg))

@@ -10,7 +10,6 @@ from __future__ import annotations
 from typing import Any, Mapping
 
 import numpy as np
-from sklearn.preprocessing import StandardScaler
 
 from affordlearn.evaluation.metrics import binary_scores
 from affordlearn.evaluation.splits import folds_to_indices
@@ -22,8 +21,10 @@ def frac_nonzero_columns(L: np.ndarray) -> float:
     return float(np.mean(np.linalg.norm(L, axis=0) > 0.0)) if L.size else 0.0
 
 
-def standardise_split(X: np.ndarray, train_mask: np.ndarray) -> tuple[np.ndarray, np.ndarray, StandardScaler]:
+def standardise_split(X: np.ndarray, train_mask: np.ndarray) -> tuple[np.ndarray, np.ndarray, Any]:
     """(standardised training rows, standardised test rows, the scaler fitted on training rows)."""
+    from sklearn.preprocessing import StandardScaler  # here: config_check imports this module
+
     scaler = StandardScaler().fit(X[train_mask])
     return scaler.transform(X[train_mask]), scaler.transform(X[~train_mask]), scaler
 

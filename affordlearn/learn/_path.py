@@ -180,7 +180,7 @@ def fitted_classifier(components, X_train, y_train_index, classes, n_neighbors):
     return clf
 
 
-def _score_path(X_train, y_train, X_test, y_test, c, lams, n_components, n_neighbors,
+def _score_path(X_train, y_train, X_test, y_test, c, lams, direction, n_neighbors,
                 max_iter, tol, classes, scorer, impostors, lam_max=None):
     """Scores and kept shares of one fold's warm-started path over `lams` (ascending) at `c`.
 
@@ -200,7 +200,6 @@ def _score_path(X_train, y_train, X_test, y_test, c, lams, n_components, n_neigh
         X_sorted, y_sorted = sort_by_class(X_train, y_train)
         problem = TripletProblem(X_sorted, y_sorted, n_neighbors,
                                  resolve_impostors(impostors, X_sorted.shape[0]))
-        direction = pca_components(X_sorted, n_components)
         if lam_max is not None:
             fold_max = lam_max_at_start(X_sorted, problem, direction, c=c)
             lams = lams * (fold_max / lam_max if lam_max > 0 else 1.0)
@@ -424,11 +423,14 @@ class LMCACV(TransformerMixin, ClassifierMixin, BaseEstimator):
         budget = self.max_iter if self.cv_max_iter is None else self.cv_max_iter
         order = np.argsort(self.lams_, axis=1, kind="stable")
         jobs = [(number, c_index) for number in range(len(folds)) for c_index in range(cs.size)]
+        with single_blas_thread():  # a fold's PCA start serves every c
+            directions = [pca_components(sort_by_class(X[train], y_index[train])[0], n_components)
+                          for train, _ in folds]
         outputs = Parallel(n_jobs=self.n_jobs)(
             delayed(_score_path)(
                 X[folds[number][0]], y_index[folds[number][0]],
                 X[folds[number][1]], y_index[folds[number][1]],
-                float(cs[c_index]), self.lams_[c_index, order[c_index]], n_components,
+                float(cs[c_index]), self.lams_[c_index, order[c_index]], directions[number],
                 self.n_neighbors, budget, self.tol, classes, scorer, self.impostors,
                 lam_max=None if self.lams is not None else float(self.lam_max_[c_index]),
             )

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 from sklearn.decomposition import PCA
-from sklearn.metrics import accuracy_score, f1_score as sk_f1, precision_score, recall_score
+from sklearn.metrics import accuracy_score, f1_score as sk_f1, precision_recall_fscore_support
 from sklearn.neighbors import KNeighborsClassifier
 from sklearn.svm import SVC
 
@@ -16,16 +16,18 @@ from affordlearn.learn._solver import principal_axes
 from affordlearn.evaluation.splits import folds_to_indices, stratified_folds
 
 
-def test_binary_scores_match_scikit_learn():
+def test_binary_scores_equal_scikit_learn_to_the_bit():
     rng = np.random.default_rng(0)
-    for _ in range(20):
-        t = rng.random(40) < 0.3
-        p = rng.random(40) < 0.4
-        s = binary_scores(t, p)
-        assert s["f1"] == pytest.approx(sk_f1(t, p, zero_division=0))
-        assert s["accuracy"] == pytest.approx(accuracy_score(t, p))
-        assert s["precision"] == pytest.approx(precision_score(t, p, zero_division=0))
-        assert s["recall"] == pytest.approx(recall_score(t, p, zero_division=0))
+    for n in (1, 2, 7, 40, 163):
+        for _ in range(40):
+            t = rng.random(n) < rng.random()
+            p = rng.random(n) < rng.random()
+            s = binary_scores(t, p)
+            precision, recall, f1, _ = precision_recall_fscore_support(t, p, labels=[True], average=None,
+                                                                      zero_division=0)
+            assert (s["f1"], s["precision"], s["recall"]) == (f1[0], precision[0], recall[0])
+            assert s["f1"] == f1_score(t, p) == sk_f1(t, p, zero_division=0)
+            assert s["accuracy"] == accuracy_score(t, p)
 
 
 def test_f1_known_answers_and_degenerate_cases():
