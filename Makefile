@@ -12,11 +12,13 @@ SHARED_MODEL := ../shared/models/mobilenetv2-12-int8.onnx
 # are registered (segment.registration_px=0).
 REAL_CAPTURES := ../shared/data/doa-rgbd ../shared/data/cornell-rgbd
 RIG_cornell-rgbd := segment.registration_px=0
-# $(call transfer_each,<extra overrides>): one transfer per labelled real set that exists, with its rig's settings.
+# $(call transfer_each,<extra overrides>): one transfer per labelled real set that exists, with its rig's settings,
+# side by side (each one's start-up, domain-shift fits and tables use one core; the make fails if any fails).
 define transfer_each
-	@set -e; $(foreach real,$(REAL_CAPTURES),if [ -d $(real) ]; then \
-		$(BIN)/affordlearn transfer captures=$(real) $(RIG_$(notdir $(real))) $(1); \
-	else echo "no $(real): no synthetic-to-real table on it (affordlearn transfer captures=<labelled real folder>)"; fi;)
+	@set -e; pids=; $(foreach real,$(REAL_CAPTURES),if [ -d $(real) ]; then \
+		$(BIN)/affordlearn transfer captures=$(real) $(RIG_$(notdir $(real))) $(1) & pids="$$pids $$!"; \
+	else echo "no $(real): no synthetic-to-real table on it (affordlearn transfer captures=<labelled real folder>)"; fi;) \
+	for pid in $$pids; do wait $$pid; done
 endef
 export OMP_NUM_THREADS ?= 1
 export OPENBLAS_NUM_THREADS ?= 1
@@ -72,10 +74,10 @@ paper-tables: setup
 	$(BIN)/affordlearn synth $(SEED_ARG)
 	$(BIN)/affordlearn extract $(SEED_ARG)
 	$(BIN)/affordlearn train $(SEED_ARG)
-	$(BIN)/affordlearn evaluate ablation=true $(SEED_ARG)
-	$(BIN)/affordlearn select $(SEED_ARG)
-	$(BIN)/affordlearn associate $(SEED_ARG)
-	$(BIN)/affordlearn project $(SEED_ARG)
+# evaluate fills both cores; select, associate and project (one core each, much of it start-up) run beside it
+	@$(BIN)/affordlearn evaluate ablation=true $(SEED_ARG) & evaluate=$$!; \
+	$(BIN)/affordlearn select $(SEED_ARG) && $(BIN)/affordlearn associate $(SEED_ARG) && \
+	$(BIN)/affordlearn project $(SEED_ARG); analysis=$$?; wait $$evaluate && exit $$analysis
 	$(call transfer_each,$(SEED_ARG))
 	$(BIN)/affordlearn report $(SEED_ARG)
 	$(BIN)/affordlearn lock

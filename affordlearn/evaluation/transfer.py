@@ -12,6 +12,11 @@ Pure functions over plain arrays; the ``transfer`` stage does the reading and wr
   across objects: every view of an object shares its labels).
 - :func:`leave_one_object_out_frame`: each method's mean AUC with one real object left out, so a
   table of few objects says how much any one of them decides its mean.
+
+Their arguments: ``labels`` affordance -> (n,) bool (the real captures' labels, scored affordances
+only), ``objects`` (n,) the object of every capture, ``scores`` method -> affordance -> (n,)
+continuous score (a method may lack an affordance), ``thresholds`` method -> the score at or above
+which a capture is called positive.
 """
 
 from __future__ import annotations
@@ -26,9 +31,10 @@ from affordlearn.evaluation.methods import names
 from affordlearn.evaluation.metrics import binary_scores, roc_auc
 from affordlearn.evaluation.tables import REFERENCE, Cell, best_methods, display_name, mark_of, method_cells, with_average_row
 
+SPLIT_METRICS = ("f1", "accuracy", "auc")
+
 #: The transfer table's methods, in table order, with their display names (from the one registry).
-TRANSFER = ("lmca", "knn", "svm", "cnn_svm", "lmca_shared")
-TRANSFER_METHODS: dict[str, str] = names(TRANSFER)
+TRANSFER_METHODS: dict[str, str] = names(("lmca", "knn", "svm", "cnn_svm", "lmca_shared"))
 #: Label-blind baselines, in table order.
 BLIND: dict[str, str] = {"always_positive": "Always positive", "prevalence": "Prevalence coin"}
 
@@ -60,26 +66,17 @@ def scored_affordances(labels: Mapping[str, np.ndarray]) -> list[str]:
     return [a for a, y in labels.items() if np.asarray(y, dtype=bool).any() and not np.asarray(y, dtype=bool).all()]
 
 
-def transfer_frame(
-    labels: Mapping[str, np.ndarray],
-    objects: np.ndarray,
-    scores: Mapping[str, Mapping[str, np.ndarray]],
-    thresholds: Mapping[str, float],
-) -> pd.DataFrame:
-    """One row per affordance of ``labels`` then ``average`` (the mean over those rows).
+def _measured(y: np.ndarray, score: np.ndarray, threshold: float) -> dict[str, float]:
+    """F1 and accuracy of ``score >= threshold``, ROC AUC of the score."""
+    measured = binary_scores(y, score >= float(threshold))
+    return {"f1": measured["f1"], "accuracy": measured["accuracy"], "auc": roc_auc(y, score)}
 
-    Parameters
-    ----------
-    labels : affordance -> (n,) bool, the real captures' labels (scored affordances only)
-    objects : (n,) object of every capture
-    scores : method -> affordance -> (n,) continuous score; a method may lack an affordance
-    thresholds : method -> the score at or above which a capture is called positive
 
-    Returns
-    -------
-    DataFrame with affordance, positives, negatives, positive_objects, prevalence, then for each
-    method ``<m>_f1``, ``<m>_accuracy``, ``<m>_auc`` and for each label-blind baseline the same.
-    """
+def transfer_frame(labels: Mapping[str, np.ndarray], objects: np.ndarray,
+                   scores: Mapping[str, Mapping[str, np.ndarray]], thresholds: Mapping[str, float]) -> pd.DataFrame:
+    """One row per affordance of ``labels`` then ``average`` (the mean over those rows): affordance,
+    positives, negatives, positive_objects, prevalence, then per method and label-blind baseline
+    ``<m>_f1``, ``<m>_accuracy``, ``<m>_auc``."""
     objects = np.asarray(objects).astype(str)
     rows = []
     for affordance, y in labels.items():
@@ -88,52 +85,26 @@ def transfer_frame(
                                   "positive_objects": int(np.unique(objects[y]).size),
                                   "prevalence": float(y.mean())}
         for method in scores:
-            s = scores[method].get(affordance)
-            if s is None or not np.all(np.isfinite(s)):
-                row.update({f"{method}_f1": np.nan, f"{method}_accuracy": np.nan, f"{method}_auc": np.nan})
-                continue
-            s = np.asarray(s, dtype=np.float64)
-            measured = binary_scores(y, s >= float(thresholds[method]))
-            row.update({f"{method}_f1": measured["f1"], f"{method}_accuracy": measured["accuracy"],
-                        f"{method}_auc": roc_auc(y, s)})
+            s = np.asarray(scores[method].get(affordance, np.nan), dtype=np.float64)
+            measured = _measured(y, s, thresholds[method]) if np.all(np.isfinite(s)) else dict.fromkeys(SPLIT_METRICS, np.nan)
+            row.update({f"{method}_{k}": v for k, v in measured.items()})
         row.update(label_blind_scores(float(y.mean())))
         rows.append(row)
     return with_average_row(pd.DataFrame(rows), 3)
 
 
-SPLIT_METRICS = ("f1", "accuracy", "auc")
 NO_TEST = significance.TestResult(float("nan"), float("nan"), float("nan"), float("nan"), 0)
 
 
-def transfer_split_frame(
-    labels: Mapping[str, np.ndarray],
-    by_split: Mapping[str, Mapping[str, Mapping[int, np.ndarray]]],
-    thresholds: Mapping[str, float],
-) -> pd.DataFrame:
-    """Each split model's own F1, accuracy and ROC AUC on the real captures.
-
-    Parameters
-    ----------
-    labels : affordance -> (n,) bool
-    by_split : method -> affordance -> split -> (n,) score of that split's model alone
-    thresholds : method -> the score at or above which a capture is called positive
-
-    Returns
-    -------
-    DataFrame with affordance, method, split, f1, accuracy, auc (one row per split model that
-    scored; the order of ``labels``, then of ``by_split``, then the splits ascending).
-    """
-    rows = []
-    for affordance, y in labels.items():
-        y = np.asarray(y, dtype=bool)
-        for method, by_affordance in by_split.items():
-            for split, score in sorted(by_affordance.get(affordance, {}).items()):
-                score = np.asarray(score, dtype=np.float64)
-                if not np.all(np.isfinite(score)):
-                    continue
-                measured = binary_scores(y, score >= float(thresholds[method]))
-                rows.append({"affordance": affordance, "method": method, "split": int(split),
-                             "f1": measured["f1"], "accuracy": measured["accuracy"], "auc": roc_auc(y, score)})
+def transfer_split_frame(labels: Mapping[str, np.ndarray], by_split: Mapping[str, Mapping[str, Mapping[int, np.ndarray]]],
+                         thresholds: Mapping[str, float]) -> pd.DataFrame:
+    """Each split model's own F1, accuracy and ROC AUC on the real captures (``by_split``: method ->
+    affordance -> split -> that split model's score): affordance, method, split, f1, accuracy, auc, one
+    row per split model that scored, in the order of ``labels``, of ``by_split``, of the splits."""
+    rows = [{"affordance": affordance, "method": method, "split": int(split),
+             **_measured(np.asarray(y, bool), np.asarray(score, np.float64), thresholds[method])}
+            for affordance, y in labels.items() for method, by_affordance in by_split.items()
+            for split, score in sorted(by_affordance.get(affordance, {}).items()) if np.all(np.isfinite(score))]
     return pd.DataFrame(rows, columns=["affordance", "method", "split", *SPLIT_METRICS])
 
 
@@ -222,17 +193,9 @@ def transfer_cells(table: pd.DataFrame, methods: Sequence[str],
 def pooled_by_object(long: pd.DataFrame, thresholds: Mapping[str, float]) -> tuple[
         dict[str, np.ndarray], np.ndarray, dict[str, dict[str, np.ndarray]]]:
     """An object judged by all its views: its score is the mean of its captures' scores
-    (:func:`affordlearn.analysis.per_object.per_object_scores`), its label the object's.
-
-    Parameters
-    ----------
-    long : DataFrame of capture, object, affordance, method, score, y_true (scores.csv's rows)
-    thresholds : method -> threshold
-
-    Returns
-    -------
-    (labels, objects, scores) as :func:`transfer_frame` takes them, one entry per real object (sorted).
-    """
+    (:func:`affordlearn.analysis.per_object.per_object_scores`), its label the object's. ``long``:
+    scores.csv's rows. Returns (labels, objects, scores) as :func:`transfer_frame` takes them, one
+    entry per real object (sorted)."""
     from affordlearn.analysis.per_object import per_object_scores
 
     pooled = per_object_scores(long, dict(thresholds)).sort_values(["object"], kind="stable")
@@ -246,26 +209,15 @@ def pooled_by_object(long: pd.DataFrame, thresholds: Mapping[str, float]) -> tup
     return labels, objects, scores
 
 
-def per_object_frame(
-    labels: Mapping[str, np.ndarray],
-    objects: np.ndarray,
-    predicted: Mapping[str, Mapping[str, np.ndarray]],
-) -> pd.DataFrame:
-    """Per real object and method: F1 and accuracy over its (capture, scored affordance) answers.
+def per_object_frame(labels: Mapping[str, np.ndarray], objects: np.ndarray,
+                     predicted: Mapping[str, Mapping[str, np.ndarray]]) -> pd.DataFrame:
+    """Per real object and method: F1 and accuracy over its (capture, scored affordance) answers
+    (``predicted``: method -> affordance -> (n,) bool).
 
     Every view of an object carries the object's labels, so each row asks: over this object's
-    captures, which of its affordances did the method find, and which did it claim wrongly.
-
-    Parameters
-    ----------
-    labels : affordance -> (n,) bool
-    objects : (n,) object of every capture
-    predicted : method -> affordance -> (n,) bool
-
-    Returns
-    -------
-    DataFrame with object, captures, positive_affordances, then ``<m>_f1`` and ``<m>_accuracy``,
-    one row per object (sorted) then ``average`` (mean over objects, each object weighted once).
+    captures, which of its affordances did the method find, and which did it claim wrongly. Columns
+    object, captures, positive_affordances, then ``<m>_f1`` and ``<m>_accuracy``; one row per object
+    (sorted) then ``average`` (mean over objects, each object weighted once).
     """
     objects = np.asarray(objects).astype(str)
     affordances = list(labels)
@@ -286,11 +238,8 @@ def per_object_frame(
     return with_average_row(pd.DataFrame(rows), 2)
 
 
-def leave_one_object_out_frame(
-    labels: Mapping[str, np.ndarray],
-    objects: np.ndarray,
-    scores: Mapping[str, Mapping[str, np.ndarray]],
-) -> pd.DataFrame:
+def leave_one_object_out_frame(labels: Mapping[str, np.ndarray], objects: np.ndarray,
+                               scores: Mapping[str, Mapping[str, np.ndarray]]) -> pd.DataFrame:
     """Each method's mean ROC AUC over the affordances, with every real object left out in turn.
 
     With ten real objects, one of them can move a mean AUC by as much as a method change does.
@@ -299,15 +248,7 @@ def leave_one_object_out_frame(
     negative object remain (:func:`scored_affordances`); leaving out its only positive object
     drops it from that row's mean, which ``affordances`` counts.
 
-    Parameters
-    ----------
-    labels : affordance -> (n,) bool, the real captures' labels (scored affordances only)
-    objects : (n,) object of every capture
-    scores : method -> affordance -> (n,) continuous score
-
-    Returns
-    -------
-    DataFrame with ``left_out`` (``"none"`` first: every capture, the transfer table's mean AUC;
+    Returns a DataFrame with ``left_out`` (``"none"`` first: every capture, the transfer table's mean AUC;
     then each object, sorted), ``affordances`` (how many are scored without it) and ``<m>_auc``
     per method (NaN where a method lacks a scored affordance).
     """
