@@ -8,9 +8,13 @@ fold. Two facts make the whole grid cost about one fit per fold:
 - PCA to p components is the first p columns of PCA to p_max components (same SVD), so PCA is
   fitted once per fold and sliced;
 - squared distances and linear kernels are sums over the projected coordinates, so the p-th
-  distance / Gram matrix is the (p-1)-th plus one rank-one term. kNN then needs only a sort per p,
-  and the SVM works on the precomputed linear kernel: an L2-loss SVM by primal Newton steps
-  (default) or LibSVM's hinge-loss C-SVC (``svm_loss=hinge``, the paper's, slower when classes overlap).
+  distance / Gram matrix is the (p-1)-th plus one rank-one term. kNN then needs only a sort per p.
+
+The SVM is an L2-loss SVM by Newton steps (default) or LibSVM's hinge-loss C-SVC (``svm_loss=hinge``,
+the paper's, slower when classes overlap) on the precomputed linear kernel. The L2-loss SVM is solved
+on the N x N kernel without PCA (D > N there: :func:`l2svm_fit_kernel`) and on the p projected
+coordinates with it (:func:`l2svm_fit_primal`: a (p + 1)-square system per step where the kernel's is
+N-square): the same Newton iterates, so the same optimum, for a fifth of the cost.
 """
 
 from __future__ import annotations
@@ -125,6 +129,54 @@ def l2svm_fit_kernel(
     return beta, float(b)
 
 
+def l2svm_fit_primal(
+    Z: np.ndarray, y: np.ndarray, C: float, max_iter: int = 100, active: np.ndarray | None = None
+) -> tuple[np.ndarray, float]:
+    """:func:`l2svm_fit_kernel`'s SVM and Newton steps on the coordinates ``Z`` (n x p) themselves.
+
+    For the margin violators S the optimum solves ``[[Z_S^T Z_S + I / 2C, Z_S^T 1], [1^T Z_S, |S|]]
+    [w; b] = [Z_S^T y_S; 1^T y_S]``, the kernel form's system with ``w = Z^T beta``; each solution is
+    a Newton step with the same backtracking line search and stopping rule. Returns (w (p,), b).
+    """
+    n, p = Z.shape
+    w, b = np.zeros(p), 0.0
+    active = np.ones(n, dtype=bool) if active is None or not np.any(active) else np.asarray(active, dtype=bool)
+
+    def objective(w: np.ndarray, b: float) -> tuple[float, np.ndarray]:
+        f = Z @ w + b
+        slack = np.maximum(0.0, 1.0 - y * f)
+        return 0.5 * float(w @ w) + C * float(slack @ slack), f
+
+    value, f = objective(w, b)
+    for _ in range(max_iter):
+        if not active.any():
+            break
+        Z_s, y_s = Z[active], y[active]
+        system = np.empty((p + 1, p + 1))
+        system[:p, :p] = Z_s.T @ Z_s
+        system[:p, :p].flat[:: p + 1] += 1.0 / (2.0 * C)
+        system[:p, p] = system[p, :p] = Z_s.sum(axis=0)
+        system[p, p] = Z_s.shape[0]
+        rhs = np.r_[Z_s.T @ y_s, y_s.sum()]
+        try:
+            solution = np.linalg.solve(system, rhs)
+        except np.linalg.LinAlgError:
+            solution = np.linalg.lstsq(system, rhs, rcond=None)[0]
+        step_w, step_b = solution[:p] - w, solution[p] - b
+        t = 1.0
+        while True:
+            candidate, f_candidate = objective(w + t * step_w, b + t * step_b)
+            if candidate <= value + 1e-12 * max(1.0, abs(value)) or t < 1e-6:
+                break
+            t *= 0.5
+        w, b, value, f = w + t * step_w, b + t * step_b, candidate, f_candidate
+        new_active = y * f < 1.0
+        if t == 1.0 and np.array_equal(new_active, active):
+            break
+        active = new_active
+    return w, float(b)
+
+
 def _fit_predict_svm(
     K_train: np.ndarray,
     y_train: np.ndarray,
@@ -190,6 +242,14 @@ def predictions_over_pca_grid(
             return distance_vote_shares(M_query, y_train, k)[:, 1] * k > k / 2.0
         return _fit_predict_svm(M_train, y_train, M_query, C, loss, warm)
 
+    def predict_primal(p: int) -> np.ndarray:  # the L2 SVM on the first p coordinates
+        if y_train.all() or not y_train.any():
+            return np.full(X_query.shape[0], bool(y_train[0]))
+        y_pm = np.where(y_train, 1.0, -1.0)
+        w, b = l2svm_fit_primal(Z_train[:, :p], y_pm, float(C), active=warm.get("active"))
+        warm["active"] = y_pm * (Z_train[:, :p] @ w + b) < 1.0
+        return Z_query[:, :p] @ w + b > 0.0
+
     if 0 in ps:
         if method == "knn":
             full = predict(None, squared_distances(X_query, X_train))
@@ -202,11 +262,12 @@ def predictions_over_pca_grid(
     Z_train = (X_train - mean) @ components.T
     Z_query = (X_query - mean) @ components.T
     q = components.shape[0]
+    primal = method == "svm" and loss == "squared_hinge"
     M_train = np.zeros((X_train.shape[0], X_train.shape[0]))
     M_query = np.zeros((X_query.shape[0], X_train.shape[0]))
     by_p: dict[int, np.ndarray] = {}
     for p in range(1, p_max + 1):
-        if p <= q:
+        if p <= q and not primal:
             zt, zq = Z_train[:, p - 1], Z_query[:, p - 1]
             if method == "knn":
                 M_query += (zq[:, None] - zt[None, :]) ** 2
@@ -214,7 +275,10 @@ def predictions_over_pca_grid(
                 M_train += np.outer(zt, zt)
                 M_query += np.outer(zq, zt)
         if p in ps:
-            by_p[p] = predict(M_train, M_query) if p <= q or p - 1 not in by_p else by_p[p - 1]
+            if p > q and p - 1 in by_p:
+                by_p[p] = by_p[p - 1]
+            else:
+                by_p[p] = predict_primal(min(p, q)) if primal else predict(M_train, M_query)
     for i, p in enumerate(ps):
         if p > 0:
             out[i] = by_p[p]

@@ -185,3 +185,31 @@ def test_unknown_svm_loss_is_an_error():
     X, y = _data(n=20, D=4)
     with pytest.raises(ValueError, match="unknown SVM loss"):
         predictions_over_pca_grid("svm", X, y, X, [1], loss="log")
+
+
+@pytest.mark.parametrize("p, C", [(1, 1.0), (5, 0.1), (20, 10.0)])
+def test_l2svm_primal_equals_the_kernel_form(p, C):
+    from affordlearn.evaluation.baselines import l2svm_fit_kernel, l2svm_fit_primal
+
+    Z, y = _data(n=120, D=max(p, 4), seed=p)
+    Z = Z[:, :p]
+    y_pm = np.where(y, 1.0, -1.0)
+    beta, b_kernel = l2svm_fit_kernel(Z @ Z.T, y_pm, C)
+    w, b = l2svm_fit_primal(Z, y_pm, C)
+    assert np.allclose(w, Z.T @ beta, rtol=1e-9, atol=1e-12) and b == pytest.approx(b_kernel, rel=1e-9, abs=1e-12)
+    # a warm start (the active set of a neighbouring problem) reaches the same optimum
+    w_warm, b_warm = l2svm_fit_primal(Z, y_pm, C, active=y_pm * (Z @ w + b) < 1.0)
+    assert np.allclose(w_warm, w, rtol=1e-9, atol=1e-12) and b_warm == pytest.approx(b, rel=1e-9, abs=1e-12)
+
+
+def test_svm_grid_predictions_equal_the_kernel_form_on_every_p():
+    from affordlearn.evaluation.baselines import _fit_predict_svm
+
+    X, y = _data(n=100, D=30, seed=3)
+    Xtr, ytr, Xq = X[:70], y[:70], X[70:]
+    ps = list(range(0, 21))
+    grid = predictions_over_pca_grid("svm", Xtr, ytr, Xq, ps)
+    mean, components, _ = principal_axes(Xtr, 20)
+    for p in ps[1:]:
+        Zt, Zq = (Xtr - mean) @ components[:p].T, (Xq - mean) @ components[:p].T
+        assert np.array_equal(grid[p], _fit_predict_svm(Zt @ Zt.T, ytr, Zq @ Zt.T, 1.0)), p
