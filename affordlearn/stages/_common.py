@@ -206,17 +206,21 @@ def lmca_config_defaults() -> dict[str, Any]:
     """The ``lmca`` config group's values: LMCACV's own defaults for the keys the stage exposes.
 
     Registered as ``lmca/default`` here, where every stage and every compose of CONF_DIR starts (there is
-    no conf/lmca/default.yaml), so the estimator and
-    the pipeline share one set of defaults; ``lmca.<key>=...`` overrides them as before.
+    no conf/lmca/default.yaml), so the estimator and the pipeline share one set of defaults;
+    ``lmca.<key>=...`` overrides them as before. They are read from LMCACV's signature in its source
+    (literals), not by importing it: that import (scikit-learn, numba) costs every command ~1 s of CPU,
+    most of which need neither (tests/learn/test_lmca.py checks them against ``inspect.signature``).
     """
-    import inspect
+    import ast
 
     from affordlearn.evaluation.protocol import LMCA_CONFIG_KEYS
-    from affordlearn.learn import LMCACV
 
-    parameters = inspect.signature(LMCACV).parameters
-    defaults = {key: parameters[key].default for key in LMCA_CONFIG_KEYS}
-    return {key: list(value) if isinstance(value, tuple) else value for key, value in defaults.items()}
+    tree = ast.parse((Path(__file__).resolve().parents[1] / "learn" / "_path.py").read_text())
+    init = next(node for cls in tree.body if isinstance(cls, ast.ClassDef) and cls.name == "LMCACV"
+                for node in cls.body if isinstance(node, ast.FunctionDef) and node.name == "__init__")
+    named = init.args.args[len(init.args.args) - len(init.args.defaults):]
+    defaults = {arg.arg: ast.literal_eval(value) for arg, value in zip(named, init.args.defaults)}
+    return {key: list(defaults[key]) if isinstance(defaults[key], tuple) else defaults[key] for key in LMCA_CONFIG_KEYS}
 
 
 ConfigStore.instance().store(group="lmca", name="default", node=lmca_config_defaults())

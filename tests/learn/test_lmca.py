@@ -318,3 +318,16 @@ def test_a_refit_much_sparser_than_its_folds_steps_down_the_grid():
         np.ravel_multi_index((c_index, 0), cv.lams_.shape)] * X.shape[1]
     # a given grid is the user's: no steps
     assert LMCACV(cs=(1.0, 10.0), cv=3, random_state=0, lams=(10.0, 100.0)).fit(X, y).refit_steps_ == 0
+
+
+def test_the_lmca_config_group_is_lmcacv_s_own_defaults():
+    """stages/_common reads them from LMCACV's source (no import of scikit-learn at start-up)."""
+    import inspect
+
+    from affordlearn.evaluation.protocol import LMCA_CONFIG_KEYS
+    from affordlearn.stages._common import lmca_config_defaults
+
+    parameters = inspect.signature(LMCACV).parameters
+    expected = {key: list(parameters[key].default) if isinstance(parameters[key].default, tuple)
+                else parameters[key].default for key in LMCA_CONFIG_KEYS}
+    assert lmca_config_defaults() == expected
