@@ -22,14 +22,13 @@ from dataclasses import dataclass
 from typing import Any, Mapping
 
 import numpy as np
-from sklearn.preprocessing import StandardScaler
 
-from affordlearn.evaluation.baselines import cross_validated_baseline, l2svm_fit_kernel, pca_grid, squared_distances
 from affordlearn.evaluation.metrics import binary_scores
 from affordlearn.evaluation.protocol import balanced_vote_share, soft_vote_share, train_lmca_split
 from affordlearn.evaluation.splits import folds_to_indices
-from affordlearn.learn._lmca import distance_vote_shares
-from affordlearn.learn._solver import principal_axes
+
+# The fitting and scoring functions import baselines (scikit-learn) and learn/ (numba) where they run:
+# the registry alone is what the tables and the report import, and they fit nothing.
 
 
 @dataclass(frozen=True)
@@ -81,6 +80,10 @@ def fit_baseline(method: str, X: np.ndarray, y: np.ndarray, train: np.ndarray, f
 
     Returns (state, {"p", "cv_f1", "y_pred" [the split's test rows], "scores"}).
     """
+    from sklearn.preprocessing import StandardScaler
+
+    from affordlearn.evaluation.baselines import cross_validated_baseline, pca_grid
+
     kind = "knn" if method == "knn" else "svm"
     train = np.asarray(train, dtype=bool)
     y = np.asarray(y, dtype=bool)
@@ -102,6 +105,9 @@ def _baseline_state(kind: str, Xs_train: np.ndarray, y_train: np.ndarray, p: int
     """The baseline fitted on all training rows at PCA dimension p (0: none), as arrays: the PCA's mean
     and axes, and kNN's training rows in that space or the SVM's weights (one class: that class's
     constant decision value, +1 or -1)."""
+    from affordlearn.evaluation.baselines import l2svm_fit_kernel
+    from affordlearn.learn._solver import principal_axes
+
     D = Xs_train.shape[1]
     mean, components = np.zeros(D), np.zeros((0, D))
     Z = np.asarray(Xs_train, dtype=np.float64)
@@ -144,6 +150,8 @@ def _lmca_fitted(X_train, y_train, L, scaler_mean, scaler_scale, **extra) -> dic
 
 def cnn_components(E_train: np.ndarray, n_components: int) -> tuple[np.ndarray, np.ndarray]:
     """(mean, components): the first principal axes of the training rows' CNN embeddings."""
+    from affordlearn.learn._solver import principal_axes
+
     mean, components, _ = principal_axes(E_train, int(n_components))
     return mean, components
 
@@ -176,6 +184,9 @@ def fit_lmca_shared(X: np.ndarray, E: np.ndarray | None, y: np.ndarray, train: n
 
 def score(method: str, state: Mapping[str, np.ndarray], X: np.ndarray, E: np.ndarray | None) -> np.ndarray:
     """The continuous score of rows (features X, CNN embedding E) from one fitted state."""
+    from affordlearn.evaluation.baselines import squared_distances
+    from affordlearn.learn._lmca import distance_vote_shares
+
     if method in ("lmca", "lmca_shared"):
         inputs = shared_inputs(X, E, state) if method == "lmca_shared" else X
         Z = ((inputs - state["scaler_mean"]) / state["scaler_scale"]) @ np.asarray(state["L"]).T
