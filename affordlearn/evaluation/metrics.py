@@ -5,7 +5,7 @@ convention of scikit-learn's ``zero_division=0``: an affordance that is never pr
 They are computed from the confusion counts, each one division of integers as scikit-learn
 divides them, so they equal ``precision_recall_fscore_support``'s to the bit
 (tests/evaluation/test_metrics_baselines.py), without its input checks (1-3 ms a call; a run
-scores ~10 000 splits and ~180 000 CV folds). ROC AUC likewise (:func:`roc_auc`).
+scores ~10 000 splits and ~180 000 CV folds). ROC AUC is scikit-learn's (:func:`roc_auc`).
 """
 
 from __future__ import annotations
@@ -42,24 +42,24 @@ def binary_scores(y_true: np.ndarray, y_pred: np.ndarray) -> dict[str, float]:
 
 
 def roc_auc(y_true: np.ndarray, score: np.ndarray) -> float:
-    """Area under the ROC curve of a continuous score: P(score of a positive > score of a negative),
-    ties counting one half, so a constant score gives 0.5. NaN when ``y_true`` holds only one class:
-    the area is undefined then.
+    """Area under the ROC curve of a continuous score (scikit-learn's): P(score of a positive > score
+    of a negative), ties counting one half, so a constant score gives 0.5. NaN when ``y_true`` holds
+    only one class: the area is undefined then.
 
-    The Mann-Whitney count from the scores' mid-ranks (exact in floating point), divided once by
-    P x N: scikit-learn's ``roc_auc_score`` sums trapezoids, which differs from this exactly rounded
-    value by at most one unit in the last place (tests/evaluation/test_transfer.py) and costs 5 ms a
-    call in input checks (a transfer scores ~4 000 AUCs).
+    ``roc_auc_score``'s own computation (``auc`` of ``roc_curve``), equal to it to the bit, called
+    without scikit-learn's parameter validation, which costs half of each call (a transfer scores
+    ~4 000 AUCs). The exact pair count differs from it in the last place, which at %.6g changes an
+    AUC whose 7th digit is a final 5 (AUCs are k / (P N): cornell-rgbd's transfer_splits.csv has nine).
     """
+    from sklearn import config_context
+    from sklearn.metrics import auc, roc_curve
+
     t = np.asarray(y_true).astype(bool)
     s = np.asarray(score, dtype=np.float64)
-    if t.shape != s.shape or t.ndim != 1:
+    if t.shape != s.shape:
         raise ValueError(f"y_true has shape {t.shape} but score {s.shape}")
-    if not np.all(np.isfinite(s)):
-        raise ValueError("score holds NaN or infinite values")
     if t.all() or not t.any():
         return float("nan")
-    _, tie_group, counts = np.unique(s, return_inverse=True, return_counts=True)
-    mid_rank = (np.cumsum(counts) - (counts - 1) / 2.0)[tie_group]  # 1-based, ties share their mean rank
-    n_pos, n_neg = int(t.sum()), int((~t).sum())
-    return float((mid_rank[t].sum() - n_pos * (n_pos + 1) / 2.0) / (n_pos * n_neg))
+    with config_context(skip_parameter_validation=True):
+        fpr, tpr, _ = roc_curve(t, s)
+        return float(auc(fpr, tpr))

@@ -32,22 +32,17 @@ def test_roc_auc_known_answers():
         roc_auc(y, np.r_[np.nan, s[1:]])
 
 
-def test_roc_auc_is_the_exact_pair_count_and_within_one_ulp_of_scikit_learn():
-    from fractions import Fraction
-
+def test_roc_auc_equals_scikit_learn_to_the_bit():
     from sklearn.metrics import roc_auc_score
 
     rng = np.random.default_rng(1)
-    for n in (2, 5, 23, 150):
+    for n in (2, 5, 23, 100, 150):
         for ties in (False, True):
             y = rng.random(n) < 0.4
             y[:2] = [True, False]
             s = rng.normal(size=n)
             s = np.round(s, 1) if ties else s
-            won = sum(Fraction(2) if a > b else Fraction(1) if a == b else Fraction(0) for a in s[y] for b in s[~y])
-            exact = won / (2 * int(y.sum()) * int((~y).sum()))
-            assert roc_auc(y, s) == float(exact)  # exactly rounded
-            assert abs(roc_auc(y, s) - roc_auc_score(y, s)) <= np.spacing(1.0)
+            assert roc_auc(y, s) == roc_auc_score(y, s)
 
 
 def test_label_blind_scores_match_their_definitions():
