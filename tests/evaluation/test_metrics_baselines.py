@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 from sklearn.decomposition import PCA
-from sklearn.metrics import accuracy_score, f1_score as sk_f1, precision_score, recall_score
+from sklearn.metrics import accuracy_score, f1_score as sk_f1, precision_recall_fscore_support
 from sklearn.neighbors import KNeighborsClassifier
 from sklearn.svm import SVC
 
@@ -16,16 +16,18 @@ from affordlearn.learn._solver import principal_axes
 from affordlearn.evaluation.splits import folds_to_indices, stratified_folds
 
 
-def test_binary_scores_match_scikit_learn():
+def test_binary_scores_equal_scikit_learn_to_the_bit():
     rng = np.random.default_rng(0)
-    for _ in range(20):
-        t = rng.random(40) < 0.3
-        p = rng.random(40) < 0.4
-        s = binary_scores(t, p)
-        assert s["f1"] == pytest.approx(sk_f1(t, p, zero_division=0))
-        assert s["accuracy"] == pytest.approx(accuracy_score(t, p))
-        assert s["precision"] == pytest.approx(precision_score(t, p, zero_division=0))
-        assert s["recall"] == pytest.approx(recall_score(t, p, zero_division=0))
+    for n in (1, 2, 7, 40, 163):
+        for _ in range(40):
+            t = rng.random(n) < rng.random()
+            p = rng.random(n) < rng.random()
+            s = binary_scores(t, p)
+            precision, recall, f1, _ = precision_recall_fscore_support(t, p, labels=[True], average=None,
+                                                                      zero_division=0)
+            assert (s["f1"], s["precision"], s["recall"]) == (f1[0], precision[0], recall[0])
+            assert s["f1"] == f1_score(t, p) == sk_f1(t, p, zero_division=0)
+            assert s["accuracy"] == accuracy_score(t, p)
 
 
 def test_f1_known_answers_and_degenerate_cases():
@@ -183,3 +185,31 @@ def test_unknown_svm_loss_is_an_error():
     X, y = _data(n=20, D=4)
     with pytest.raises(ValueError, match="unknown SVM loss"):
         predictions_over_pca_grid("svm", X, y, X, [1], loss="log")
+
+
+@pytest.mark.parametrize("p, C", [(1, 1.0), (5, 0.1), (20, 10.0)])
+def test_l2svm_primal_equals_the_kernel_form(p, C):
+    from affordlearn.evaluation.baselines import l2svm_fit_kernel, l2svm_fit_primal
+
+    Z, y = _data(n=120, D=max(p, 4), seed=p)
+    Z = Z[:, :p]
+    y_pm = np.where(y, 1.0, -1.0)
+    beta, b_kernel = l2svm_fit_kernel(Z @ Z.T, y_pm, C)
+    w, b = l2svm_fit_primal(Z, y_pm, C)
+    assert np.allclose(w, Z.T @ beta, rtol=1e-9, atol=1e-12) and b == pytest.approx(b_kernel, rel=1e-9, abs=1e-12)
+    # a warm start (the active set of a neighbouring problem) reaches the same optimum
+    w_warm, b_warm = l2svm_fit_primal(Z, y_pm, C, active=y_pm * (Z @ w + b) < 1.0)
+    assert np.allclose(w_warm, w, rtol=1e-9, atol=1e-12) and b_warm == pytest.approx(b, rel=1e-9, abs=1e-12)
+
+
+def test_svm_grid_predictions_equal_the_kernel_form_on_every_p():
+    from affordlearn.evaluation.baselines import _fit_predict_svm
+
+    X, y = _data(n=100, D=30, seed=3)
+    Xtr, ytr, Xq = X[:70], y[:70], X[70:]
+    ps = list(range(0, 21))
+    grid = predictions_over_pca_grid("svm", Xtr, ytr, Xq, ps)
+    mean, components, _ = principal_axes(Xtr, 20)
+    for p in ps[1:]:
+        Zt, Zq = (Xtr - mean) @ components[:p].T, (Xq - mean) @ components[:p].T
+        assert np.array_equal(grid[p], _fit_predict_svm(Zt @ Zt.T, ytr, Zq @ Zt.T, 1.0)), p

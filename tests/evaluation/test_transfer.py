@@ -28,6 +28,21 @@ def test_roc_auc_known_answers():
     assert roc_auc(y, np.exp(s)) == pytest.approx(roc_auc(y, s))
     with pytest.raises(ValueError, match="shape"):
         roc_auc(np.zeros(3), np.zeros(4))
+    with pytest.raises(ValueError, match="NaN"):
+        roc_auc(y, np.r_[np.nan, s[1:]])
+
+
+def test_roc_auc_equals_scikit_learn_to_the_bit():
+    from sklearn.metrics import roc_auc_score
+
+    rng = np.random.default_rng(1)
+    for n in (2, 5, 23, 100, 150):
+        for ties in (False, True):
+            y = rng.random(n) < 0.4
+            y[:2] = [True, False]
+            s = rng.normal(size=n)
+            s = np.round(s, 1) if ties else s
+            assert roc_auc(y, s) == roc_auc_score(y, s)
 
 
 def test_label_blind_scores_match_their_definitions():
