@@ -34,10 +34,12 @@ def f1_score(y_true: np.ndarray, y_pred: np.ndarray) -> float:
 
 def binary_scores(y_true: np.ndarray, y_pred: np.ndarray) -> dict[str, float]:
     """F1, accuracy, precision and recall of binary predictions (scikit-learn's, ``zero_division=0``)."""
+    from affordlearn.learn._path import f1_from_counts  # the one F1 (see f1_score)
+
     t, p, tp, fp, fn = _counts(y_true, y_pred)
     if not t.size:
         return {"f1": 0.0, "accuracy": 0.0, "precision": 0.0, "recall": 0.0}
-    return {"f1": 2.0 * tp / (2 * tp + fp + fn) if tp else 0.0, "accuracy": float(np.mean(t == p)),
+    return {"f1": f1_from_counts(tp, fp, fn), "accuracy": float(np.mean(t == p)),
             "precision": tp / (tp + fp) if tp else 0.0, "recall": tp / (tp + fn) if tp else 0.0}
 
 
